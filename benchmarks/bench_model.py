@@ -11,6 +11,11 @@
                gamma) + resize to 600 x 400 + detect (rgb model).
    The file is a synthetic PASCAL-RAW-sized DNG (4012 x 6034 RGGB, 12 bit) unless --raw
    names one.
+4. Step cost (``--only step-cost``): a full training step of the ``cpu-small`` model (ResNet-18
+   raw, packed 4 x 100 x 150 frames, batch 4, 64 RoIs, 256-wide head) against the forward +
+   backward of its backbone + FPN alone on the same batch, interleaved, for FPN widths 256
+   (torchvision's) and 128 (cpu-small's), with torch.profiler's top operators of one step.
+   Target: a full step <= 2x backbone + FPN.
 3. Peak memory of training (peak RSS of a child process running the training steps on the
    CPU; ``torch.cuda.max_memory_allocated`` on CUDA).
 
@@ -291,7 +296,8 @@ def main(argv=None) -> int:
     ap.add_argument("--device", default="auto")
     ap.add_argument("--raw", default=None, help="full-size raw file (default: a synthetic "
                                                 "4012 x 6034 DNG)")
-    ap.add_argument("--only", choices=("overhead", "latency", "memory"), default=None,
+    ap.add_argument("--only", choices=("overhead", "latency", "memory", "step-cost"),
+                    default=None,
                     help="run one part only")
     args = ap.parse_args(argv)
 
@@ -303,14 +309,79 @@ def main(argv=None) -> int:
     print(f"device {device} ({torch.get_num_threads()} threads), backbone {args.backbone}, "
           f"{args.repeats} repeats, torch {torch.__version__}")
 
-    parts = {args.only} if args.only else {"overhead", "latency", "memory"}
+    parts = {args.only} if args.only else {"overhead", "latency", "memory", "step-cost"}
     if "overhead" in parts:
         _overhead(args, device)
     if "latency" in parts:
         _latency(args, device)
     if "memory" in parts:
         _memory(args, device)
+    if "step-cost" in parts:
+        _step_cost(args, device)
     return 0
+
+
+def _packed_batch(device):
+    import torch
+
+    g = torch.Generator().manual_seed(0)
+    images = [torch.rand(4, 100, 150, generator=g).to(device) for _ in range(BATCH)]
+    boxes = torch.tensor([[10.0, 20, 40, 60], [60, 30, 120, 80], [5, 5, 20, 40]], device=device)
+    targets = [{"boxes": boxes, "labels": torch.tensor([1, 2, 3], device=device),
+                "iscrowd": torch.tensor([0, 0, 1], device=device)} for _ in range(BATCH)]
+    return images, targets, torch.tensor(CAMERAS, device=device)
+
+
+def bench_step_cost(fpn_channels: int, repeats: int, device) -> dict:
+    """Full training step vs backbone + FPN forward + backward, and a profile of one step."""
+    import torch
+    from torch.profiler import profile
+
+    from detector.experiment.presets import get_preset
+
+    opts = dict(get_preset("cpu-small").recipe["model_options"], fpn_channels=fpn_channels,
+                anchor_sizes=[[6], [12], [24], [48], [96]])
+    model = _build("raw", "resnet18", device, representation="packed", **opts)
+    model.train()
+    opt = torch.optim.SGD([p for p in model.parameters() if p.requires_grad], lr=0.0)
+    images, targets, cameras = _packed_batch(device)
+    backbone = model.frcnn.backbone
+    padded = model.frcnn.transform(images)[0].tensors
+
+    def trunk_step():
+        feats = backbone(padded)
+        opt.zero_grad(set_to_none=True)
+        sum(f.float().mean() for f in feats.values()).backward()
+
+    def full_step():
+        _train_step(model, opt, images, targets, cameras)
+
+    times = {"full": [], "trunk": []}
+    full_step(), trunk_step()
+    for _ in range(repeats):
+        for name, fn in (("full", full_step), ("trunk", trunk_step)):
+            _sync(device)
+            t0 = time.perf_counter()
+            fn()
+            _sync(device)
+            times[name].append(time.perf_counter() - t0)
+    with profile() as prof:
+        full_step()
+    table = prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=8)
+    return {"times": times, "profile": table}
+
+
+def _step_cost(args, device) -> None:
+    print(f"\n== 4. step cost: cpu-small raw model, packed 4 x 100 x 150, batch {BATCH} "
+          f"(median of {args.repeats}, interleaved)")
+    for width in (256, 128):
+        r = bench_step_cost(width, args.repeats, device)
+        full, trunk = _med(r["times"]["full"]), _med(r["times"]["trunk"])
+        print(f"FPN {width:3d} wide: full training step {full:.3f} s, backbone + FPN forward + "
+              f"backward {trunk:.3f} s, ratio {full / trunk:.2f} (target <= 2)")
+        if width == 128:
+            print("top operators of one full step (torch.profiler, self CPU time):")
+            print("\n".join(line for line in r["profile"].splitlines()[:13]))
 
 
 def _overhead(args, device) -> None:

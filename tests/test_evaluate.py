@@ -110,6 +110,31 @@ def test_difficult_boxes_are_ignored():
     assert found_easy["overall"]["objects"] == 1
 
 
+def test_difficult_boxes_follow_voc_hand_worked_case():
+    """One real car A and one difficult car B. Worked by hand (AP over 101 recall points):
+
+    - d_B (0.9) on B, d_A (0.7) on A: d_B is neither TP nor FP, d_A is TP -> AP 1.0
+      (if B were absent from the ground truth, d_B would be an FP first: AP 0.5);
+    - d_B (0.9), d_B' (0.8) both on B, d_A (0.7): B matches once, so d_B' is an FP ranked
+      before the TP -> precision 1/2 at recall 1, AP 0.5. COCO crowd semantics would let B
+      absorb both (AP 1.0); ignoring B entirely would count both as FPs (AP 1/3).
+    """
+    a, b = [0, 0, 40, 40], [50, 50, 90, 90]
+    gts = [_gt(1, [a, b], [1, 1], crowd=[0, 1])]
+    one = evaluate_detections(gts, [_dt([b, a], [1, 1], [0.9, 0.7])])
+    assert one["overall"]["map_50"] == pytest.approx(1.0, abs=1e-9)
+    without_b = evaluate_detections([_gt(1, [a], [1])], [_dt([b, a], [1, 1], [0.9, 0.7])])
+    assert without_b["overall"]["map_50"] == pytest.approx(0.5, abs=1e-9)
+    dup = evaluate_detections(gts, [_dt([b, b, a], [1, 1, 1], [0.9, 0.8, 0.7])])
+    assert dup["overall"]["map_50"] == pytest.approx(0.5, abs=1e-9)
+    absent = evaluate_detections([_gt(1, [a], [1])], [_dt([b, b, a], [1, 1, 1], [0.9, 0.8, 0.7])])
+    assert absent["overall"]["map_50"] == pytest.approx(1 / 3, abs=1e-9)
+    # plain IoU, not COCO's crowd IoU (intersection over the detection's area): a small
+    # detection inside B overlaps it by IoU 0.25 < 0.5, so it is an FP ranked first
+    inside = evaluate_detections(gts, [_dt([[50, 50, 70, 70], a], [1, 1], [0.9, 0.7])])
+    assert inside["overall"]["map_50"] == pytest.approx(0.5, abs=1e-9)
+
+
 def test_empty_ground_truth_and_empty_predictions_do_not_crash():
     empty = [_gt(1, np.zeros((0, 4)), []), _gt(2, np.zeros((0, 4)), [])]
     m = evaluate_detections(empty, [_dt([[0, 0, 10, 10]], [1], [0.5]), NONE])

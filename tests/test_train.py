@@ -108,7 +108,7 @@ def test_train_command_writes_a_complete_run_folder(tiny_data, tmp_path, capsys)
             "--box-batch-size", "32", "--box-head-width", "64", "--quiet"]
     assert main(args) == 0, capsys.readouterr().err
     for name in ("config.yaml", "camera_stats.json", "data_mix.json", "metrics.csv", "last.pt",
-                 "best.pt"):
+                 "best.pt", "anchors.json"):
         assert (out / name).is_file(), name
     assert list((out / "tb").glob("events.out.tfevents.*"))
     config = yaml.safe_load((out / "config.yaml").read_text())
@@ -131,6 +131,31 @@ def test_train_command_writes_a_complete_run_folder(tiny_data, tmp_path, capsys)
     assert main(["train", "--out", str(out), "--resume", "--epochs", "2", "--quiet"]) == 0
     with open(out / "metrics.csv") as f:
         assert [r["epoch"] for r in csv.DictReader(f)] == ["1", "2"]
+
+
+def test_camera_branch_learns_from_the_start_without_decay_on_its_gate(tiny_data, tmp_path):
+    """raw-cam starts equal to raw (gate = 1), then its gate moves: the branch has its own lr
+    (camera_lr_factor x lr) and no weight decay on the gate; its gradient norm and gate
+    spread are logged per epoch."""
+    from detector.engine.train import param_groups
+
+    cfg = _tiny_cfg(tiny_data, tmp_path / "cam", epochs=3, lr=0.01, camera_lr_factor=10.0)
+    result = train(cfg)
+    model = model_from_checkpoint(result.last_checkpoint)
+    groups = {g["name"]: g for g in param_groups(model, cfg.resolved(4))}
+    assert groups["camera"]["lr"] == pytest.approx(0.1)
+    assert groups["camera_gate"]["weight_decay"] == 0.0 and groups["image"]["weight_decay"] > 0
+    enc = model.frcnn.backbone.encoder
+    assert [p is enc.alpha for p in groups["camera_gate"]["params"]] == [True]
+    first, last = result.history[0], result.history[-1]
+    assert first["camera_grad_norm"] > 0
+    assert last["gate_max"] - last["gate_min"] > first["gate_max"] - first["gate_min"] > 0
+    assert last["gate_max"] - last["gate_min"] > 1e-3  # far from the identity
+    with open(tmp_path / "cam" / "metrics.csv") as f:
+        row = list(csv.DictReader(f))[-1]
+    assert float(row["gate_max"]) > 1.0 > float(row["gate_min"])
+    raw = train(_tiny_cfg(tiny_data, tmp_path / "raw", model="raw", epochs=1))
+    assert "camera_grad_norm" not in raw.history[0]
 
 
 class NaNAfterFirstEpoch(torch.utils.data.Dataset):

@@ -1,5 +1,5 @@
-"""``detector experiment table1|stress|mix``: the paper's Table I, sweep stress tests, and
-real + synthetic mixes, one command each (see :mod:`detector.experiment`)."""
+"""``detector experiment table1|stress|mix|curve``: the paper's Table I, sweep stress tests,
+real + synthetic mixes, and learning curves, one command each (see :mod:`detector.experiment`)."""
 
 from __future__ import annotations
 
@@ -123,6 +123,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     _runtime_args(m)
     m.set_defaults(func=run_mix)
 
+    c = esub.add_parser(
+        "curve", help="learning curves: test mAP against SGD steps of training runs",
+        description="Read the metrics.csv of training runs made with --val on a test split "
+                    "and write curve.csv (kind, run, step, epoch, map_50, map_75, map, "
+                    "seconds of training) and curve.png into --out. Runs may still be going.")
+    c.add_argument("--run", dest="runs", action="append", required=True, metavar="KIND=DIR",
+                   help="a run folder and its label, e.g. raw=runs/curve-raw (repeatable)")
+    c.add_argument("--out", required=True, metavar="DIR", help="where curve.csv/png go")
+    c.set_defaults(func=run_curve)
+
 
 def _runtime(args):
     from ..experiment.runner import Runtime
@@ -200,6 +210,28 @@ def run_stress(args: argparse.Namespace) -> int:
           f"{len({(r['sweep'], r['value']) for r in result.run_rows})} sweep values)")
     print(f"wrote {result.files['csv']}, {result.files['runs_csv']}, {result.files['md']}, "
           + ", ".join(pngs))
+    return 0
+
+
+def run_curve(args: argparse.Namespace) -> int:
+    from ..experiment.curve import write_curve
+
+    runs = {}
+    for item in args.runs:
+        kind, sep, path = item.partition("=")
+        if not sep or not kind or not path:
+            raise InputError(f"--run {item!r}: expected KIND=DIR, e.g. raw=runs/curve-raw")
+        runs[kind] = path
+    rows = write_curve(runs, args.out)
+    for kind in runs:
+        pts = [r for r in rows if r["kind"] == kind]
+        if pts:
+            last = pts[-1]
+            print(f"{kind}: {len(pts)} points, last at step {last['step']} "
+                  f"({last['seconds'] / 60:.1f} min of training): mAP@0.5 {last['map_50']:.3f}, "
+                  f"mAP@[.5:.95] {last['map']:.3f}")
+    print(f"detector experiment curve: wrote {Path(args.out) / 'curve.csv'} and "
+          f"{Path(args.out) / 'curve.png'}")
     return 0
 
 

@@ -16,6 +16,8 @@ MODEL_OPTION_ARGS = {
     "norm": "norm",
     "trainable_layers": "trainable_layers",
     "stem": "stem",
+    "fpn_channels": "fpn_channels",
+    "anchor_sizes": "anchor_sizes",
 }
 
 
@@ -34,6 +36,16 @@ def _int_list(text: str) -> list[int]:
         return [int(v) for v in text.split(",") if v.strip()]
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated epochs") from None
+
+
+def _float_list(text: str) -> list[list[float]]:
+    try:
+        sizes = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated sizes") from None
+    if not sizes or min(sizes) <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: anchor sizes must be positive")
+    return [[v] for v in sizes]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -87,8 +99,17 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="training augmentation (default flip: Bayer-phase-preserving h-flip)")
     p.add_argument("--train-difficult", dest="train_difficult", action="store_const",
                    const=True, default=None,
-                   help="train on boxes marked difficult too (default: left out, as evaluation "
-                        "ignores them)")
+                   help="train on boxes marked difficult as ordinary boxes (default: ignore "
+                        "regions, neither positive nor negative, as evaluation ignores them)")
+    p.add_argument("--camera-lr-factor", type=float, default=None, metavar="F",
+                   help="raw-cam: the camera branch's lr as a multiple of --lr (default 10; "
+                        "its gate gets no weight decay)")
+    p.add_argument("--fpn-channels", type=_positive_int, default=None,
+                   help="width of the FPN levels and RPN head (default 256; 128 is a CPU-scale "
+                        "choice)")
+    p.add_argument("--anchor-sizes", type=_float_list, default=None, metavar="S0,S1,...",
+                   help="one anchor size (px of the model's input) per FPN level (default: "
+                        "fitted to the training boxes, see anchors.json in the run folder)")
     p.add_argument("--box-batch-size", type=_positive_int, default=None,
                    help="RoIs sampled per image for the box head (default 512; 64 is a "
                         "CPU-scale choice)")
@@ -126,6 +147,7 @@ def config_from_args(args: argparse.Namespace):
     for name in ("data", "val", "model", "representation", "epochs", "batch", "lr", "momentum",
                  "weight_decay", "schedule", "lr_steps", "warmup_iters", "grad_clip", "backbone",
                  "backbone_weights", "gate", "attention", "augment", "train_difficult",
+                 "camera_lr_factor",
                  "fill_policy", "seed",
                  "workers", "device", "val_every"):
         v = getattr(args, name, None)

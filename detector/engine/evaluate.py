@@ -3,8 +3,15 @@
 :func:`evaluate_detections` is the pure part: ground truth and detections in, a metrics
 dict out. Every AP is pycocotools' (``COCOeval``, IoU thresholds .50:.05:.95, 101 recall
 points, 100 detections per image, area "all"); the mean over classes and thresholds is
-computed exactly as ``COCOeval.summarize`` does, without its printing. Boxes marked
-``iscrowd`` (VOC ``difficult``) are ignored: matching them neither helps nor hurts.
+computed exactly as ``COCOeval.summarize`` does, without its printing.
+
+Boxes marked ``iscrowd`` (VOC ``difficult``) are evaluated the way PASCAL VOC means them: a
+detection matched to a difficult box is neither a true nor a false positive, and each box,
+difficult or not, matches one detection at most (a second detection on it is a false
+positive). They are passed to pycocotools as ordinary boxes (plain IoU, one match) flagged
+``ignore`` (:class:`VocDifficultEval`), not as COCO crowd regions, whose IoU is measured
+against the detection's own area and which absorb any number of detections. As in COCO, a
+detection that overlaps a real box and a difficult one by the threshold takes the real one.
 
 Camera-parameter bins split the images by one setting at a time (``lo <= value < hi``) and
 evaluate each subset on its own; this is what stress tests read. A subset (or a class)
@@ -120,7 +127,7 @@ def _coco_gt(gts: Sequence[Mapping[str, Any]], categories: Mapping[int, str]) ->
             w, h = float(b[2] - b[0]), float(b[3] - b[1])
             anns.append({"id": aid, "image_id": iid, "category_id": int(lab),
                          "bbox": [float(b[0]), float(b[1]), w, h], "area": w * h,
-                         "iscrowd": int(c), "ignore": int(c)})
+                         "iscrowd": 0, "difficult": int(c)})
             aid += 1
     ids = [im["id"] for im in images]
     if len(set(ids)) != len(ids):
@@ -143,10 +150,27 @@ def _coco_dt(gts: Sequence[Mapping[str, Any]], dets: Sequence[Mapping[str, Any]]
     return out
 
 
+def _voc_difficult_eval_class():
+    from pycocotools.cocoeval import COCOeval
+
+    class VocDifficultEval(COCOeval):
+        """``COCOeval`` whose ground truth flagged ``difficult`` is ignored VOC-style: not a
+        crowd region (plain IoU, matched once), and a match to it counts neither way."""
+
+        def _prepare(self):
+            super()._prepare()
+            for gts in self._gts.values():
+                for g in gts:
+                    g["ignore"] = int(bool(g.get("difficult", 0)) or bool(g["ignore"]))
+
+    return VocDifficultEval
+
+
 def _run_cocoeval(gt_dict: dict, dt_list: list[dict], img_ids: Sequence[int] | None = None):
     """A finished ``COCOeval`` (evaluate + accumulate), pycocotools' printing swallowed."""
     from pycocotools.coco import COCO
-    from pycocotools.cocoeval import COCOeval
+
+    COCOeval = _voc_difficult_eval_class()
 
     with contextlib.redirect_stdout(io.StringIO()):
         gt = COCO()
@@ -186,11 +210,11 @@ def _block(ev, categories: Mapping[int, str], gt_dict: dict, img_ids: set[int]) 
     anns = [a for a in gt_dict["annotations"] if a["image_id"] in img_ids]
     out = dict(_summarise(ev))
     out["images"] = len(img_ids)
-    out["objects"] = sum(1 for a in anns if not a["iscrowd"])
+    out["objects"] = sum(1 for a in anns if not a["difficult"])
     per_class = {}
     for k, cat in enumerate(ev.params.catIds):
         d = _summarise(ev, k)
-        d["objects"] = sum(1 for a in anns if a["category_id"] == cat and not a["iscrowd"])
+        d["objects"] = sum(1 for a in anns if a["category_id"] == cat and not a["difficult"])
         per_class[categories.get(cat, str(cat))] = d
     out["per_class"] = per_class
     return out

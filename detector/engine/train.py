@@ -6,7 +6,10 @@
       config.yaml          the resolved training config + model config (what to rerun)
       camera_stats.json    the camera normalisation fitted on the training data
       data_mix.json        the datasets of the mix (specs, counts, sampling probabilities)
-      metrics.csv          one row per epoch: losses, lr, validation mAP
+      metrics.csv          one row per epoch: losses, lr, validation mAP, camera-branch
+                           statistics, seconds (the epoch's, validation included) and
+                           val_seconds (the validation's part)
+      anchors.json         the fitted anchor sizes and their coverage of the training boxes
       tb/                  TensorBoard logs (per-step losses and lr, per-epoch metrics)
       last.pt              checkpoint after the last finished epoch (model, optimiser,
                            scheduler, RNG states, history): what --resume continues
@@ -21,9 +24,19 @@ RNG (used by torchvision's RPN/RoI samplers) is seeded once and saved in every c
 A run killed at any point and resumed with ``resume=True`` restarts the unfinished epoch
 from ``last.pt`` and ends with bit-identical weights.
 
-Boxes marked difficult (``iscrowd``; evaluation ignores them) are left out of the losses
-unless ``train_difficult`` (mmdetection's VOC convention; on the synthetic data they are the
-tiny and mostly hidden objects).
+Boxes marked difficult (``iscrowd``; evaluation ignores them) are ignore regions in both
+samplers: anchors and proposals on them are neither positive nor negative
+(:mod:`detector.model.ignore_regions`); ``train_difficult`` makes them ordinary boxes.
+
+Anchors: unless the model options give ``anchor_sizes``, they are fitted to the training
+boxes as the model sees them (after packing) by :func:`detector.model.anchors.fit_anchor_sizes`;
+the chosen sizes and their coverage go to ``anchors.json`` and into the saved model config.
+
+The camera branch (``raw-cam``) has its own parameter group: ``camera_lr_factor`` times
+the base lr, and no weight decay on its gate (``alpha`` or the FiLM head), which starts at
+zero so that raw-cam starts equal to raw; weight decay would pull it back to the identity.
+Its gradient norm and the spread of its gate (min / mean / max over channels and images)
+are logged per step to TensorBoard and per epoch to ``metrics.csv``.
 
 The defaults follow the paper: batch 4, lr 0.002, 500 epochs, SGD (momentum 0.9 and weight
 decay 1e-4 are torchvision's detection reference values; the paper gives none). The step
@@ -48,6 +61,8 @@ from ..errors import InputError
 
 LOSS_KEYS = ("loss_classifier", "loss_box_reg", "loss_objectness", "loss_rpn_box_reg")
 METRIC_KEYS = ("map_50", "map_75", "map")
+#: Per-epoch means of the camera branch's training statistics (raw-cam; see camera_branch_stats).
+CAMERA_KEYS_LOGGED = ("camera_grad_norm", "gate_min", "gate_mean", "gate_max")
 #: Settings ``--resume`` may change (the rest must match the saved run).
 RESUMABLE_OVERRIDES = ("epochs", "workers", "device", "progress", "val_every")
 
@@ -83,6 +98,7 @@ class TrainConfig:
     fit_image_stats: bool = True            # raw kinds: image_mean/std from the training data
     augment: str = "flip"                   # flip | none
     train_difficult: bool = False           # True: VOC-difficult (iscrowd) boxes join the losses
+    camera_lr_factor: float = 10.0          # raw-cam: the camera branch's lr / the base lr
     fill_policy: str = "error"              # missing camera settings: error | median
     seed: int = 0
     workers: int = 0
@@ -123,6 +139,9 @@ class TrainConfig:
             raise InputError(f"best_metric must be one of {METRIC_KEYS}")
         if c.workers < 0:
             raise InputError("--workers must be >= 0")
+        if not (math.isfinite(c.camera_lr_factor) and c.camera_lr_factor > 0):
+            raise InputError(f"--camera-lr-factor must be a positive number, got "
+                             f"{c.camera_lr_factor}")
         return c
 
     def to_dict(self) -> dict[str, Any]:
@@ -196,12 +215,110 @@ def epoch_order(n: int, epoch: int, seed: int, weights=None) -> list[int]:
     return torch.multinomial(weights, n, replacement=True, generator=g).tolist()
 
 
-def drop_difficult(target: dict) -> dict:
-    """The target without its ``iscrowd`` (VOC difficult) boxes, which evaluation ignores."""
-    keep = target["iscrowd"] == 0
-    n = len(keep)
-    return {k: (v[keep] if hasattr(v, "shape") and v.ndim >= 1 and len(v) == n else v)
-            for k, v in target.items()}
+def as_ordinary_boxes(target: dict) -> dict:
+    """The target with its difficult (``iscrowd``) boxes made ordinary training boxes."""
+    out = dict(target)
+    if "iscrowd" in out:
+        out["iscrowd"] = out["iscrowd"].new_zeros(out["iscrowd"].shape)
+    return out
+
+
+def param_groups(model, cfg: "TrainConfig") -> list[dict]:
+    """SGD parameter groups: the image branch at the base lr and weight decay; the camera
+    branch (raw-cam) at ``camera_lr_factor`` x lr, its gate without weight decay."""
+    encoder = model.frcnn.backbone.encoder if model.uses_camera else None
+    branch = {id(p) for p in encoder.parameters()} if encoder is not None else set()
+    gate = set()
+    if encoder is not None:
+        gate = {id(p) for p in ([encoder.alpha] if encoder.alpha is not None
+                                else list(encoder.film.parameters()))}
+    trainable = [p for p in model.parameters() if p.requires_grad]
+    groups = [{"name": "image", "params": [p for p in trainable if id(p) not in branch],
+               "lr": cfg.lr, "weight_decay": cfg.weight_decay}]
+    if encoder is not None:
+        lr = cfg.lr * cfg.camera_lr_factor
+        groups.append({"name": "camera", "lr": lr, "weight_decay": cfg.weight_decay,
+                       "params": [p for p in trainable if id(p) in branch and id(p) not in gate]})
+        groups.append({"name": "camera_gate", "lr": lr, "weight_decay": 0.0,
+                       "params": [p for p in trainable if id(p) in gate]})
+    return [g for g in groups if g["params"]]
+
+
+def camera_branch_stats(model, cameras) -> dict[str, float]:
+    """Gradient norm of the camera branch (call after ``backward``) and its gate's spread
+    on this batch: ``gate_min``/``gate_mean``/``gate_max`` over images and channels of the
+    multiplicative scale (1 everywhere at initialisation). Empty for models without one."""
+    import torch
+
+    if not model.uses_camera:
+        return {}
+    encoder = model.frcnn.backbone.encoder
+    grads = [p.grad.detach().flatten() for p in encoder.parameters() if p.grad is not None]
+    norm = float(torch.cat(grads).norm()) if grads else 0.0
+    with torch.no_grad():
+        scale, _ = encoder(cameras)
+    return {"camera_grad_norm": norm, "gate_min": float(scale.min()),
+            "gate_mean": float(scale.mean()), "gate_max": float(scale.max())}
+
+
+def training_box_samples(dataset, representation: str, include_difficult: bool = False,
+                         resize: tuple[int, int] | None = None) -> list:
+    """:class:`~detector.model.anchors.BoxSample` of every training item (boxes as the model
+    sees them: halved for ``packed``; scaled as torchvision's transform scales them for an
+    rgb model with ``resize = (min_size, max_size)``), read from the annotations where the
+    dataset has them (no image is decoded), else from its items."""
+    from ..model.anchors import BoxSample
+
+    scale = 0.5 if representation == "packed" else 1.0
+    out = []
+    for i in range(len(dataset)):
+        ds, j = dataset.locate(i) if hasattr(dataset, "locate") else (dataset, i)
+        if hasattr(ds, "annotation") and hasattr(ds, "image_size"):
+            h, w = ds.image_size(j)
+            boxes = [o.box for o in ds.annotation(j).objects
+                     if include_difficult or not o.difficult]
+            boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * scale
+        else:
+            image, target, _ = ds[j]
+            h, w = image.shape[-2:]
+            keep = (target["iscrowd"] == 0) | include_difficult
+            boxes = target["boxes"][keep].double().numpy().reshape(-1, 4)
+        if resize is not None:
+            r = min(resize[0] / min(h, w), resize[1] / max(h, w))
+            h, w, boxes = math.floor(h * r), math.floor(w * r), boxes * r
+        out.append(BoxSample(height=int(h), width=int(w), boxes=boxes))
+    return out
+
+
+def fit_anchors(cfg: "TrainConfig", train_ds, model_kwargs: dict) -> dict:
+    """Anchor sizes for ``cfg`` fitted to the training boxes (see the module doc)."""
+    import torch
+
+    from ..model import ModelConfig, build_from_config
+    from ..model.anchors import anchor_coverage, feature_shapes, fit_anchor_sizes
+    from ..model.backbone import FPN_LEVELS, default_anchor_sizes
+
+    mc = ModelConfig(kind="raw" if cfg.model == "raw-cam" else cfg.model,
+                     **{k: v for k, v in model_kwargs.items() if k not in ("gate", "attention")})
+    with torch.random.fork_rng():
+        probe = build_from_config(mc).frcnn.backbone.inner.eval()
+    shapes: dict[tuple[int, int], list] = {}
+
+    def feature_hw_of(h: int, w: int):
+        if (h, w) not in shapes:
+            shapes[(h, w)] = feature_shapes(probe, mc.in_channels, h, w, mc.size_divisible)
+        return shapes[(h, w)]
+
+    resize = (mc.min_size, mc.max_size) if mc.min_size is not None else None
+    samples = training_box_samples(train_ds, mc.representation, cfg.train_difficult, resize)
+    sizes, record = fit_anchor_sizes(samples, FPN_LEVELS[mc.backbone], mc.aspect_ratios,
+                                     feature_hw_of, mc.size_divisible)
+    default = [list(v) for v in default_anchor_sizes(mc.backbone)]
+    record["default_sizes"] = default
+    record["default_coverage"] = anchor_coverage(samples, default, mc.aspect_ratios,
+                                                 feature_hw_of, mc.size_divisible)["coverage"]
+    record["aspect_ratios"] = list(mc.aspect_ratios)
+    return record
 
 
 def fit_image_stats(dataset, max_images: int = 32) -> tuple[list[float], list[float]]:
@@ -231,7 +348,7 @@ def _atomic_text(path: Path, text: str) -> None:
 
 def _write_csv(path: Path, history: list[dict]) -> None:
     cols = ["epoch", "iterations", "lr", "loss", *LOSS_KEYS, *(f"val_{k}" for k in METRIC_KEYS),
-            "seconds"]
+            *CAMERA_KEYS_LOGGED, "seconds", "val_seconds"]
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
@@ -348,6 +465,7 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
 
     # -- model, optimiser, schedule ------------------------------------------------------
     torch.manual_seed(cfg.seed)
+    anchor_record = None
     if ckpt is not None:
         stats = CameraStats.from_dict(ckpt["camera_stats"]) if ckpt.get("camera_stats") else None
         from ..checkpoint import model_from_checkpoint
@@ -360,12 +478,20 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
         kw = _model_kwargs(cfg)
         if cfg.model != "rgb" and cfg.fit_image_stats and "image_mean" not in kw:
             kw["image_mean"], kw["image_std"] = fit_image_stats(train_ds)
+        if kw.get("anchor_sizes") is None:
+            anchor_record = fit_anchors(cfg, train_ds, kw)
+            kw["anchor_sizes"] = anchor_record["sizes"]
+            if cfg.progress:
+                print(f"anchors fitted to {anchor_record['boxes']} training boxes: sizes "
+                      f"{[v[0] for v in anchor_record['sizes']]} px, coverage (best anchor "
+                      f"IoU >= 0.5) {anchor_record['coverage']:.1%} (default sizes "
+                      f"{anchor_record['default_coverage']:.1%})", flush=True)
         torch.manual_seed(cfg.seed)
         model = build_model(cfg.model, camera_stats=stats,
                             backbone_weights=cfg.backbone_weights, **kw)
     model.to(device)
     params = [p for p in model.parameters() if p.requires_grad]
-    optimizer = torch.optim.SGD(params, lr=cfg.lr, momentum=cfg.momentum,
+    optimizer = torch.optim.SGD(param_groups(model, cfg), lr=cfg.lr, momentum=cfg.momentum,
                                 weight_decay=cfg.weight_decay)
     sched_kw = dict(steps_per_epoch=steps_per_epoch, epochs=cfg.epochs, schedule=cfg.schedule,
                     lr_steps=cfg.lr_steps, lr_gamma=cfg.lr_gamma, warmup_iters=cfg.warmup_iters,
@@ -392,6 +518,8 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
     write_json(out / "camera_stats.json", model.camera_stats.to_dict()
                if model.camera_stats is not None else None)
     write_json(out / "data_mix.json", mix)
+    if anchor_record is not None:
+        write_json(out / "anchors.json", anchor_record)
     writer = _tensorboard(out / "tb", purge_step=iteration)
     last_good = start_epoch if ckpt is not None else None
 
@@ -416,8 +544,8 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
                        leave=False, dynamic_ncols=True)
             for step, (images, targets, cameras) in enumerate(bar):
                 images = [im.to(device) for im in images]
-                if not cfg.train_difficult:
-                    targets = [drop_difficult(t) for t in targets]
+                if cfg.train_difficult:
+                    targets = [as_ordinary_boxes(t) for t in targets]
                 targets = [{k: v.to(device) for k, v in t.items()} for t in targets]
                 losses = model.compute_losses(images, cameras.to(device), targets)
                 loss = sum(losses.values())
@@ -433,6 +561,7 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
                         "check those images")
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
+                branch = camera_branch_stats(model, cameras.to(device))
                 if cfg.grad_clip:
                     torch.nn.utils.clip_grad_norm_(params, cfg.grad_clip)
                 optimizer.step()
@@ -441,24 +570,31 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
                 steps += 1
                 for k in LOSS_KEYS:
                     sums[k] += values.get(k, 0.0)
+                for k, v in branch.items():
+                    sums[k] = sums.get(k, 0.0) + v
                 sums["loss"] += float(loss.detach())
                 if writer is not None:
                     writer.add_scalar("train/loss", float(loss.detach()), iteration)
                     for k, v in values.items():
                         writer.add_scalar(f"train/{k}", v, iteration)
                     writer.add_scalar("train/lr", optimizer.param_groups[0]["lr"], iteration)
+                    for k, v in branch.items():
+                        writer.add_scalar(f"camera/{k}", v, iteration)
                 bar.set_postfix(loss=f"{float(loss.detach()):.3f}",
                                 lr=f"{optimizer.param_groups[0]['lr']:.2e}")
                 hooks.on_step(epoch, step, values)
             record: dict[str, Any] = {"epoch": epoch + 1, "iterations": iteration,
                                       "lr": optimizer.param_groups[0]["lr"]}
             record.update({k: sums[k] / max(1, steps) for k in ("loss", *LOSS_KEYS)})
+            record.update({k: sums[k] / max(1, steps) for k in CAMERA_KEYS_LOGGED if k in sums})
             if val_ds is not None and ((epoch + 1) % cfg.val_every == 0
                                        or epoch + 1 == cfg.epochs):
+                t_val = time.time()
                 m = evaluate_model(model, val_ds, device=device, batch_size=cfg.batch,
                                    workers=cfg.workers)
                 for k in METRIC_KEYS:
                     record[f"val_{k}"] = m["overall"][k]
+                record["val_seconds"] = round(time.time() - t_val, 3)
             record["seconds"] = round(time.time() - t0, 3)
             history.append(record)
             improved = _better(record, best, cfg.best_metric, val_ds is not None)
@@ -511,5 +647,6 @@ def _tensorboard(log_dir: Path, purge_step: int):
 
 
 __all__ = ["TrainConfig", "TrainResult", "Hooks", "NonFiniteLossError", "train", "lr_factor",
-           "epoch_order", "fit_image_stats"]
+           "epoch_order", "fit_image_stats", "param_groups", "camera_branch_stats", "fit_anchors",
+           "as_ordinary_boxes"]
 

@@ -93,22 +93,25 @@ PRESETS: dict[str, Preset] = {
         data_size=(64, 48)),
     "cpu-small": Preset(
         name="cpu-small",
-        description=("2-core CPU: ResNet-18 + FPN on 200 x 300 frames (raw kinds: the 1-channel "
-                     "mosaic, as in the paper; rgb: the sRGB rendition), 64 RoIs per image, "
-                     "256-wide box head, anchors 8-128 px (half the paper's scale), 300 test "
-                     "proposals; batch 4, lr 0.01, 50 warm-up steps, cosine decay, "
-                     f"{CPU_SMALL_EPOCHS} epochs"),
+        description=("2-core CPU: ResNet-18 + a 128-wide FPN; raw kinds read the packed "
+                     "4 x 100 x 150 RGGB planes of the 300 x 200 benchmark, rgb its sRGB "
+                     "rendition resized to the same 100 x 150; anchors fitted to the training "
+                     "boxes; 64 RoIs per image, 256-wide box head, 600/300 proposals; batch 4, "
+                     f"lr 0.02, 300 warm-up steps, cosine decay, {CPU_SMALL_EPOCHS} epochs"),
         recipe={
-            "epochs": CPU_SMALL_EPOCHS, "batch": 4, "lr": 0.01, "schedule": "cosine",
-            "warmup_iters": 50, "backbone": "resnet18", "augment": "flip",
+            "epochs": CPU_SMALL_EPOCHS, "batch": 4, "lr": 0.02, "schedule": "cosine",
+            "warmup_iters": 300, "backbone": "resnet18", "augment": "flip",
             "grad_clip": 10.0,
             "model_options": {"box_batch_size_per_image": 64, "box_head_width": 256,
-                              "anchor_sizes": [[8], [16], [32], [64], [128]],
-                              "rpn_post_nms_top_n_test": 300},
-            "raw_representation": "mosaic", "rgb_model_options": {}, "eval_batch": 4,
+                              "fpn_channels": 128,
+                              "rpn_pre_nms_top_n_train": 600, "rpn_post_nms_top_n_train": 300,
+                              "rpn_pre_nms_top_n_test": 600, "rpn_post_nms_top_n_test": 300},
+            "raw_representation": "packed",
+            "rgb_model_options": {"min_size": 100, "max_size": 150}, "eval_batch": 4,
         },
         data_size=(300, 200),
-        notes="datasets/bench#train (400 images of 300 x 200), tested on #test (100)"),
+        notes="datasets/bench#train (640 images of 300 x 200: 160 scenes x 4 captures), "
+              "tested on #test (160: 40 scenes x 4)"),
     "paper": Preset(
         name="paper",
         description=("the paper's recipe, for a GPU: ResNet-50 + FPN on the 400 x 600 mosaic, "

@@ -71,6 +71,7 @@ class ModelConfig:
     min_size: int | None = None               # rgb only: torchvision resizing
     max_size: int | None = None
     size_divisible: int = 32
+    fpn_channels: int = 256                   # width of every FPN level (ResNets; 256 = paper)
     anchor_sizes: tuple[tuple[int, ...], ...] | None = None
     aspect_ratios: tuple[float, ...] = (0.5, 1.0, 2.0)
     rpn_batch_size_per_image: int = 256
@@ -128,11 +129,15 @@ class ModelConfig:
         if len(self.image_mean) != n or len(self.image_std) != n or min(self.image_std) <= 0:
             raise ValueError(f"image_mean/image_std need {n} values (stds positive) for "
                              f"{self.representation} input")
+        if self.fpn_channels != 256 and self.backbone == "mobilenet_v3":
+            raise ValueError("fpn_channels applies to the ResNet backbones (MobileNetV3's FPN "
+                             "is 256 wide)")
         if self.anchor_sizes is not None:
-            set_("anchor_sizes", tuple(tuple(int(s) for s in lvl) for lvl in self.anchor_sizes))
+            set_("anchor_sizes", tuple(tuple(float(s) for s in lvl) for lvl in self.anchor_sizes))
         set_("aspect_ratios", tuple(float(a) for a in self.aspect_ratios))
         for name in ("rpn_batch_size_per_image", "box_batch_size_per_image", "box_head_width",
-                     "box_detections_per_img", "encoder_hidden", "size_divisible"):
+                     "box_detections_per_img", "encoder_hidden", "size_divisible",
+                     "fpn_channels"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be a positive integer")
 
@@ -194,6 +199,7 @@ def build_from_config(cfg: ModelConfig, *, camera_stats: CameraStats | None = No
     from .backbone import FPN_LEVELS, ConditionedBackbone, build_fpn_backbone, default_anchor_sizes
     from .camera_encoder import CameraEncoder
     from .detector import Detector, no_resize_transform
+    from .ignore_regions import make_ignore_aware
 
     raw = cfg.kind != "rgb"
     trainable = cfg.trainable_layers
@@ -202,7 +208,7 @@ def build_from_config(cfg: ModelConfig, *, camera_stats: CameraStats | None = No
     stem_channels = 3 if cfg.stem == "replicate" else cfg.in_channels
     inner = build_fpn_backbone(cfg.backbone, in_channels=stem_channels, norm=cfg.norm,
                                trainable_layers=trainable, weights_path=backbone_weights,
-                               train_stem=raw)
+                               train_stem=raw, fpn_channels=cfg.fpn_channels)
     levels = FPN_LEVELS[cfg.backbone]
     anchor_sizes = cfg.anchor_sizes or default_anchor_sizes(cfg.backbone)
     if len(anchor_sizes) != levels:
@@ -229,6 +235,7 @@ def build_from_config(cfg: ModelConfig, *, camera_stats: CameraStats | None = No
         box_score_thresh=cfg.box_score_thresh, box_nms_thresh=cfg.box_nms_thresh,
         box_detections_per_img=cfg.box_detections_per_img,
     )
+    make_ignore_aware(frcnn)
     if cfg.min_size is None:
         frcnn.transform = no_resize_transform(cfg.image_mean, cfg.image_std, cfg.size_divisible)
     stats = camera_stats

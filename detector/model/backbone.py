@@ -148,7 +148,7 @@ def load_trunk_weights(trunk: nn.Module, name: str, path: str | Path) -> None:
 def build_fpn_backbone(name: BackboneName = "resnet50", *, in_channels: int = 3,
                        norm: NormName = "group", trainable_layers: int | None = None,
                        weights_path: str | Path | None = None,
-                       train_stem: bool = False) -> nn.Module:
+                       train_stem: bool = False, fpn_channels: int = 256) -> nn.Module:
     """The image branch: a torchvision ``BackboneWithFPN`` (256 channels on every level).
 
     Args:
@@ -162,6 +162,9 @@ def build_fpn_backbone(name: BackboneName = "resnet50", *, in_channels: int = 3,
         weights_path: a local state dict for the trunk (:func:`load_trunk_weights`).
         train_stem: keep the first convolution trainable whatever ``trainable_layers``
             says (raw stems see a new input domain).
+        fpn_channels: width of every FPN level (ResNets only; torchvision's is 256). The
+            FPN's 3 x 3 output convolutions and the RPN head run at this width on every
+            level, so on small CPU models they cost more than the ResNet-18 trunk itself.
     """
     import torchvision
     from torchvision.models.detection.backbone_utils import (
@@ -187,6 +190,8 @@ def build_fpn_backbone(name: BackboneName = "resnet50", *, in_channels: int = 3,
         raise ValueError(f"trainable_layers for {name} must be in [0, {max_layers}], got {layers}")
     if name.startswith("resnet"):
         fpn = _resnet_fpn_extractor(trunk, layers)
+        if fpn_channels != fpn.out_channels:
+            fpn = _resnet_fpn_of_width(trunk, fpn, fpn_channels)
     else:
         fpn = _mobilenet_extractor(trunk, True, layers)
     if train_stem:
@@ -196,6 +201,18 @@ def build_fpn_backbone(name: BackboneName = "resnet50", *, in_channels: int = 3,
             for p in module.parameters():
                 p.requires_grad_(True)
     return fpn
+
+
+def _resnet_fpn_of_width(trunk: nn.Module, reference: nn.Module, width: int) -> nn.Module:
+    """torchvision's ResNet ``BackboneWithFPN`` (layers 1-4 + max-pool level) ``width`` wide;
+    ``reference`` (the 256-wide one from the same trunk) gives the return layers."""
+    from torchvision.models.detection.backbone_utils import BackboneWithFPN
+    from torchvision.ops.feature_pyramid_network import LastLevelMaxPool
+
+    stage2 = trunk.inplanes // 8
+    return BackboneWithFPN(trunk, dict(reference.body.return_layers),
+                           [stage2 * 2 ** i for i in range(4)], int(width),
+                           extra_blocks=LastLevelMaxPool())
 
 
 class _ChannelGate(torch.autograd.Function):
