@@ -33,7 +33,24 @@ black_level_dn:
     { LIBRAW_CAMERAMAKER_Nikon, "D3200", 0, 0xfb9, {...} }: t_black = 0
 white_level_dn:
   value: 4025
-  source: "LibRaw src/tables/colordata.cpp D3200 entry: t_maximum = 0xfb9 = 4025"
+  source: >-
+    LibRaw src/tables/colordata.cpp (commit e419de08) D3200 entry: t_maximum = 0xfb9 = 4025,
+    in dcraw's adobe_coeff table since dcraw 9.17 / rev. 1.454 (Dec 2012; LibRaw commit
+    05eb80d1): the white level every real D3200 NEF reports through rawpy/LibRaw
+    (raw.white_level), so PASCAL RAW's frames are normalised by it (detector prepare).
+    darktable's rawspeed data/cameras.xml (commit 0ea84fac) gives <Sensor black="0"
+    white="3880"/> for the D3200 12bit-compressed NEF, set in rawspeed commit 28ed0324 (Sep
+    2016, "Nikon D3200: 12bit: proper white level, enable camera. Fixes #11138", from the
+    camera owner's files). The two are not in conflict: rawspeed keeps one white level per
+    camera, where the first channel clips (what highlight reconstruction needs), while
+    dcraw/LibRaw's maximum is the top of the data. Nikon scales R and B digitally in camera,
+    so the green sites clip lower than R and B (RawTherapee issue #4524; its camconst.json
+    D800: G clips at 15779-15781, R and B at 16383, a ratio of 0.963, the D7000 likewise);
+    4025 x 0.963 = 3877, i.e. 3880. So real D3200 NEFs clip at about 3880 in G and about
+    4025 in R and B (inferred from the two tables; no D3200 NEF was available to measure).
+    The model has one clip level for every channel and keeps 4025: R and B clip where real
+    ones do and synthetic files carry the white level real ones do (the same normalisation);
+    its G sites clip about 3.6 % (0.05 stop) later than a real D3200's
 color_matrix:
   value: [0.7013, -0.1408, -0.0635, -0.5268, 1.2902, 0.2640, -0.1470, 0.2801, 0.7379]
   source: >-

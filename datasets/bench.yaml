@@ -16,7 +16,10 @@
 benchmark:                       # read by people and datasets/README.md, passed through
   name: rawsight-bench-v1
   sensor: datasets/bench-camera.yaml
-  train_test: {n: 500, seed: 0}  # synth generate: splits/train.txt 400, splits/test.txt 100
+  # synth generate --n 200 --captures-per-scene 4: 200 renders, 4 raw captures each (own
+  # exposure and noise) = 800 images; split by scene 160 / 40 = splits/train.txt 640 images,
+  # splits/test.txt 160 (all captures of a scene in one split)
+  train_test: {scenes: 200, captures_per_scene: 4, seed: 0}
   sweeps: {scenes: 60, seed: 1}  # synth sweep: other scenes than train/test (seed 1)
   sizes:                         # --width x --height --spp per preset (same scenes)
     cpu-small: [300, 200, 32]    # detector experiment table1 --preset cpu-small

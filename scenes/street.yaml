@@ -77,8 +77,10 @@ camera:
     roll_deg: [-2.0, 2.0]
 
 labels:
-  drop_below_pixels: 12               # fewer visible pixels: no label
-  difficult_below_pixels: 100         # fewer: labelled difficult
+  # visible pixels as a fraction of the frame's area, so the labels do not depend on the
+  # rendered resolution (0.001 of 300 x 200 = 60 px; of 600 x 400 = 240 px)
+  drop_below_frame_fraction: 0.0002   # fewer visible pixels: no label (at least 4 px)
+  difficult_below_frame_fraction: 0.001  # fewer: labelled difficult (about a W/32 x H/32 patch)
   difficult_above_occlusion: 0.85     # more occluded: labelled difficult
 
 render:

@@ -291,7 +291,9 @@ class DatasetWriter:
                    objects: Sequence[Mapping[str, Any]], meta: Mapping[str, Any],
                    rgb: np.ndarray | None = None, make: str = "rawsight",
                    model: str = "synthetic", color_matrix: Sequence[float] | None = None,
-                   as_shot_neutral: Sequence[float] = (1.0, 1.0, 1.0)) -> dict[str, Any]:
+                   as_shot_neutral: Sequence[float] = (1.0, 1.0, 1.0),
+                   unique_camera_model: str | None = None,
+                   noise_profile: Sequence[float] | None = None) -> dict[str, Any]:
         """Write one item: DNG, PNG, VOC XML, then (commit) ``meta/ID.json``.
 
         ``mosaic``: ``H x W`` uint16 RGGB DN (black level included). ``objects``: renderer
@@ -334,7 +336,8 @@ class DatasetWriter:
                   white_level=int(white_level), iso=cam["iso"],
                   exposure_time_s=cam["exposure_time_s"], f_number=cam["f_number"],
                   focal_length_mm=cam["focal_length_mm"], make=make, model=model,
-                  color_matrix=color_matrix, as_shot_neutral=as_shot_neutral)
+                  color_matrix=color_matrix, as_shot_neutral=as_shot_neutral,
+                  unique_camera_model=unique_camera_model, noise_profile=noise_profile)
         if png is not None:
             atomic_write_bytes(p["rgb"], png)
         atomic_write_bytes(p["annotation"], xml)
@@ -395,8 +398,14 @@ class DatasetWriter:
     # -- the index files ----------------------------------------------------------------
     def finalize(self, ids: Sequence[str], *, config: Mapping[str, Any], seed: int,
                  source: str = "synth", version: str | None = None,
-                 extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
-        """Write ``coco.json``, ``splits/`` and (last) ``manifest.json`` for ``ids``."""
+                 extra: Mapping[str, Any] | None = None,
+                 groups: Sequence[str] | None = None) -> dict[str, Any]:
+        """Write ``coco.json``, ``splits/`` and (last) ``manifest.json`` for ``ids``.
+
+        ``groups``: one key per id (the scene of each capture); the split is drawn over the
+        distinct groups and every id follows its group, so nothing of one scene leaks
+        between train and test. Without groups (or one id per group) the split is the same.
+        """
         metas = []
         for item_id in ids:
             meta = self.read_meta(item_id)
@@ -405,6 +414,13 @@ class DatasetWriter:
             metas.append(meta)
         coco = coco_dataset(ids, metas)
         splits = split_ids(ids, seed)
+        if groups is not None:
+            if len(groups) != len(ids):
+                raise InputError(f"{self.root}: need one group per item id")
+            by_group = split_ids(list(dict.fromkeys(groups)), seed)
+            test = set(by_group["test"])
+            splits = {"train": sorted(i for i, g in zip(ids, groups) if g not in test),
+                      "test": sorted(i for i, g in zip(ids, groups) if g in test)}
         per_class = {name: 0 for name in CATEGORIES.values()}
         for ann in coco["annotations"]:
             per_class[CATEGORIES[ann["category_id"]]] += 1

@@ -1,7 +1,8 @@
 """Write raw Bayer mosaics as DNG files that rawpy/LibRaw reads back bit-exactly.
 
 Pillow's TIFF writer (a well-kept library) writes the IFDs: IFD0 carries the DNG tags
-(CFA pattern, black and white level, ColorMatrix1, AsShotNeutral, Make/Model) and the
+(CFA pattern, black and white level, ColorMatrix1, AsShotNeutral, Make/Model,
+UniqueCameraModel, NoiseProfile) and the
 EXIF sub-IFD (tag 34665) carries ISOSpeedRatings, ExposureTime, FNumber and FocalLength,
 where LibRaw looks for them (``raw.other.iso_speed`` stays 0 when ISO sits in IFD0).
 The write is atomic: a temporary name in the same folder, then ``os.replace``.
@@ -41,6 +42,7 @@ TAG_WHITE_LEVEL = 50717
 TAG_COLOR_MATRIX1 = 50721
 TAG_AS_SHOT_NEUTRAL = 50728
 TAG_CALIB_ILLUMINANT1 = 50778
+TAG_NOISE_PROFILE = 51041
 EXIF_EXPOSURE_TIME = 0x829A
 EXIF_FNUMBER = 0x829D
 EXIF_ISO = 0x8827
@@ -82,6 +84,8 @@ def write_dng(
     color_matrix: Sequence[float] | None = None,
     as_shot_neutral: Sequence[float] = (1.0, 1.0, 1.0),
     software: str = "rawsight",
+    unique_camera_model: str | None = None,
+    noise_profile: Sequence[float] | None = None,
 ) -> Path:
     """Write ``mosaic`` (H x W uint16 CFA data in DN) as an uncompressed DNG.
 
@@ -94,6 +98,11 @@ def write_dng(
             if None.
         as_shot_neutral: camera RGB of a neutral under the scene light (1 / white balance
             multipliers), 3 numbers.
+        make, model: what made the file (synthetic files: the simulator, so that LibRaw
+            applies no camera table of its own); ``unique_camera_model``: the camera it
+            stands for (default ``make model``).
+        noise_profile: DNG 1.3 NoiseProfile, ``S, O`` pairs (2 or 2 per CFA plane) of
+            ``variance = S x + O``, ``x`` the value normalised to ``[0, 1]`` of white level.
 
     Returns the path written. Raises :class:`InputError` for impossible values.
     """
@@ -123,6 +132,11 @@ def write_dng(
     cm = list(color_matrix) if color_matrix is not None else [1, 0, 0, 0, 1, 0, 0, 0, 1]
     if len(cm) != 9 or len(as_shot_neutral) != 3:
         raise InputError(f"{path}: color_matrix needs 9 numbers and as_shot_neutral 3")
+    if noise_profile is not None:
+        noise_profile = [float(v) for v in noise_profile]
+        if len(noise_profile) not in (2, 6) or not all(np.isfinite(noise_profile)) \
+                or min(noise_profile) < 0:
+            raise InputError(f"{path}: noise_profile needs 2 or 6 non-negative numbers")
 
     T = TiffTags
     ifd = TiffImagePlugin.ImageFileDirectory_v2()
@@ -140,7 +154,7 @@ def write_dng(
     put(TAG_CFA_PATTERN, bytes(_CFA_CODES[c] for c in cfa_pattern), T.BYTE)
     put(TAG_DNG_VERSION, b"\x01\x04\x00\x00", T.BYTE)
     put(TAG_DNG_BACKWARD, b"\x01\x01\x00\x00", T.BYTE)
-    put(TAG_UNIQUE_MODEL, f"{make} {model}", T.ASCII)
+    put(TAG_UNIQUE_MODEL, unique_camera_model or f"{make} {model}", T.ASCII)
     put(TAG_CFA_PLANE_COLOR, b"\x00\x01\x02", T.BYTE)
     put(TAG_CFA_LAYOUT, 1, T.SHORT)
     put(TAG_BLACK_LEVEL, (int(black_level),), T.SHORT)
@@ -149,6 +163,8 @@ def write_dng(
     put(TAG_AS_SHOT_NEUTRAL, tuple(_rational(float(v), 100000) for v in as_shot_neutral),
         T.RATIONAL)
     put(TAG_CALIB_ILLUMINANT1, ILLUMINANT_D65, T.SHORT)
+    if noise_profile is not None:
+        put(TAG_NOISE_PROFILE, tuple(noise_profile), T.DOUBLE)
     exif = {
         EXIF_EXPOSURE_TIME: _exposure_rational(float(exposure_time_s)),
         EXIF_FNUMBER: _rational(float(f_number), 1000),
@@ -170,3 +186,15 @@ def write_dng(
             os.unlink(tmp)
         raise
     return path
+
+
+def read_noise_profile(path: str | os.PathLike) -> list[float] | None:
+    """The NoiseProfile tag (51041) of a DNG, or None (read with tifffile)."""
+    import tifffile
+
+    try:
+        with tifffile.TiffFile(path) as tf:
+            tag = tf.pages[0].tags.get(TAG_NOISE_PROFILE)
+            return None if tag is None else [float(v) for v in np.ravel(tag.value)]
+    except (tifffile.TiffFileError, OSError, ValueError) as exc:
+        raise InputError(f"{path}: cannot read the DNG ({exc})") from None

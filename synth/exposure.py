@@ -465,3 +465,38 @@ def check_rule_against_profile(rule: ExposureRule, profile, where: str = "exposu
                 model.check_exposure_time(v)
             except InputError as exc:
                 raise InputError(f"{where}.exposure_time_s: {exc}") from None
+
+
+def locked_aperture_exposure(luminance_cd_m2: float, profile, focal_length_mm: float,
+                             f_number: float, rule: ExposureRule,
+                             rng: np.random.Generator) -> ExposureChoice:
+    """Auto exposure with the F-number given (a further capture of one render).
+
+    EV compensation and program shift are sampled as in :func:`program_exposure`; the
+    aperture cannot move, so the shift trades exposure time against auto-ISO instead
+    (positive: longer time, lower ISO), within the profile's limits.
+    """
+    ev_comp = rule.ev_compensation.sample(rng)
+    shift = rule.program_shift_stops.sample(rng)
+    k = rule.meter_calibration_k
+    ev = math.log2(max(luminance_cd_m2, 1e-6) * profile.iso_base / k) - ev_comp
+    t = f_number ** 2 / 2.0 ** ev  # at base ISO
+    t_hand = handheld_limit(profile, focal_length_mm, rule)
+    t_min, t_max = profile.exposure_time_s_min, profile.exposure_time_s_max
+    iso_cap = profile.iso_max if rule.auto_iso_max is None else min(rule.auto_iso_max, profile.iso_max)
+    iso_cap = max(iso_cap, profile.iso_min)
+    iso = profile.iso_base
+    if t > t_hand:
+        iso = min(iso * t / t_hand, iso_cap)
+        t = t * profile.iso_base / iso
+    exposure = t * iso  # what the meter asks for, in seconds x ISO
+    iso = min(max(iso * 2.0 ** -shift, profile.iso_min), iso_cap)
+    t = min(max(exposure / iso, t_min), t_max)
+    on = rule.round_to_thirds
+    t = _round(t, SHUTTER_THIRDS_S, t_min, t_max, on)
+    iso = _round(iso, ISO_THIRDS, profile.iso_min, profile.iso_max, on)
+    return ExposureChoice(iso=float(iso), exposure_time_s=float(t), f_number=float(f_number),
+                          mode="auto", metered_luminance_cd_m2=float(luminance_cd_m2),
+                          ev100_metered=ev100_from_luminance(luminance_cd_m2, k),
+                          ev_compensation=float(ev_comp), program_shift_stops=float(shift),
+                          details={"aperture": "locked to the render's (capture 0)"})

@@ -12,6 +12,16 @@ A black level of 0 (the D3200's) would clip half of the dark noise; EMVA 1288 ne
 offset, so ``pedestal`` DN (default: enough to hold 5 sigma of the dark noise) is added and
 recorded as the frames' black level.
 
+``photosites`` (``--photosites-averaged``, as ``synth generate`` takes it; default
+``single``): every site of the frames is the mean of that many digitised same-colour
+photosites (:mod:`synth.photosites`); ``area`` treats the frame as the whole sensor imaged at
+its ``size`` (``--size 300x200`` gives the 300 x 200 benchmark's (100, 201, 100)). Averaged
+frames are stored like ``generate``'s (``dn_scale = 2^(16 - adc_bits)`` stored units per DN,
+black and white scaled too); the analysis works in DN. The photon-transfer slope of an
+``n``-photosite mean is the photosite's gain / ``n``. Every frame is a DNG of the same
+identity as ``generate``'s (Make ``rawsight``, Model ``rawsight synth PROFILE``,
+UniqueCameraModel the emulated camera) and carries its NoiseProfile (tag 51041).
+
 :func:`analyse_flatfield` reads the frames back through rawpy/LibRaw and computes, on the
 green sites, the EMVA 1288 quantities: mean ``mu_y`` and temporal variance
 ``sigma_y^2 = var(A - B) / 2`` of each pair, the system gain ``K`` (DN/e-) as the slope
@@ -21,7 +31,13 @@ quantisation noise removed), the saturation capacity ``(mu_y.sat - mu_y.dark) / 
 (electrons; ``mu_y.sat`` is the mean where the variance peaks, EMVA's definition, which
 sits a little below the clip because noisy pixels start clipping early), the clip plateau
 (the brightest level, where every pixel is clipped) in electrons, and the quantum
-efficiency.
+efficiency. With ``n`` photosites per site the slope is the *site's* gain ``K / n``
+(``gain_dn_per_e``); the photosite's gain ``n`` times it (``photosite_gain_dn_per_e``)
+gives the per-photosite quantities (read noise with the quantisation ``1/(12 n)`` plus the
+storage step ``1/(12 dn_scale^2)`` removed, saturation, QE). The measured noise is also
+expressed as the DNG NoiseProfile's ``variance = S x + O`` (``x`` normalised to the white
+level: ``S = slope / (W - B)``, ``O = sigma_y.dark^2 / (W - B)^2``) beside the tag the
+frames carry (``noise_profile``).
 """
 
 from __future__ import annotations
@@ -68,15 +84,20 @@ def default_pedestal(model: SensorModel, iso: float, exposure_time_s: float) -> 
 def write_flatfield(profile: SensorProfile, iso: float, out_dir: str | os.PathLike, *,
                     levels: int = 24, size: tuple[int, int] = (256, 256),
                     pedestal: int | None = None, exposure_time_s: float = 0.01,
-                    seed: int = 0, progress: bool = True) -> dict[str, Any]:
+                    seed: int = 0, progress: bool = True,
+                    photosites: Any = "single") -> dict[str, Any]:
     """Simulate the EMVA 1288 frames of ``profile`` at ``iso`` into ``out_dir``.
 
-    ``size`` is ``(height, width)`` (even). Returns the ``flatfield.json`` content.
+    ``size`` is ``(height, width)`` (even). ``photosites``: a ``--photosites-averaged``
+    value (``single``, ``N``, ``R,G,B``, ``pascalraw`` or ``area``). Returns the
+    ``flatfield.json`` content.
     """
     from tqdm import tqdm
 
     from .dataset import atomic_write_json
     from .dng import write_dng
+    from .generate import capture_noise_profile, dng_identity
+    from .photosites import parse_photosites, resolve_photosites
 
     model = SensorModel(profile)
     iso = model.check_iso(iso)
@@ -91,6 +112,7 @@ def write_flatfield(profile: SensorProfile, iso: float, out_dir: str | os.PathLi
     if black >= profile.white_level_dn // 2:
         raise InputError(f"pedestal {ped} DN leaves too little range below the white level "
                          f"{profile.white_level_dn}")
+    sites = resolve_photosites(parse_photosites(photosites), profile.width, profile.height, w, h)
     fractions = level_fractions(levels)
     qe = np.asarray(profile.colour_response)
     qe_green = float(qe[CHANNEL_INDEX["G"], CHANNEL_INDEX["G"]])
@@ -104,13 +126,20 @@ def write_flatfield(profile: SensorProfile, iso: float, out_dir: str | os.PathLi
         photons = np.zeros((h, w, 3))
         photons[..., CHANNEL_INDEX["G"]] = photons_mean
         rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
-        raw = model.photons_to_raw(photons, iso, exposure_time_s, rng, black_level=black)
-        write_dng(out / rel, raw.mosaic, cfa_pattern=raw.cfa_pattern, black_level=black,
-                  white_level=raw.white_level, iso=iso, exposure_time_s=exposure_time_s,
-                  f_number=f_number, focal_length_mm=focal, make=profile.make,
-                  model=profile.model, color_matrix=profile.color_matrix,
-                  as_shot_neutral=profile.as_shot_neutral)
+        raw = model.photons_to_raw(photons, iso, exposure_time_s, rng, black_level=black,
+                                   photosites_averaged=sites)
+        nprof = capture_noise_profile(model, raw, exposure_time_s)
+        noise_profiles.append(nprof)
+        write_dng(out / rel, raw.mosaic, cfa_pattern=raw.cfa_pattern,
+                  black_level=raw.black_level, white_level=raw.white_level, iso=iso,
+                  exposure_time_s=exposure_time_s, f_number=f_number, focal_length_mm=focal,
+                  **dng_identity(profile), color_matrix=profile.color_matrix,
+                  as_shot_neutral=profile.as_shot_neutral, noise_profile=nprof)
+        scales.append(raw.dn_scale)
         return rel
+
+    noise_profiles: list[list[float]] = []
+    scales: list[int] = []
 
     total = 2 + 2 * len(fractions)
     bar = tqdm(total=total, desc="flatfield frames", unit="frame", disable=not progress)
@@ -140,6 +169,9 @@ def write_flatfield(profile: SensorProfile, iso: float, out_dir: str | os.PathLi
         "black_level": black,
         "white_level": profile.white_level_dn,
         "seed": seed,
+        "photosites": sites.to_dict(),
+        "dn_scale": scales[0],
+        "dng": {**dng_identity(profile), "noise_profile": noise_profiles[0]},
         "illumination": ("uniform 500-600 nm (green band) light on the bare sensor (no lens); "
                          "photons_mean: green-band photons per pixel over the exposure"),
         "nominal": {
@@ -158,12 +190,36 @@ def write_flatfield(profile: SensorProfile, iso: float, out_dir: str | os.PathLi
             "full_well_e": profile.full_well_e,
             "quantum_efficiency": {c: float(qe[CHANNEL_INDEX[c], CHANNEL_INDEX["G"]])
                                    for c in "RGB"},
+            "site": site_nominal(model, sites, iso, exposure_time_s, scales[0]),
         },
         "dark_frames": dark,
         "levels": level_records,
     }
     atomic_write_json(out / "flatfield.json", record)
     return record
+
+
+def site_nominal(model: SensorModel, sites, iso: float, exposure_time_s: float,
+                 dn_scale: int) -> dict[str, Any]:
+    """What the model says of one output site per channel: gain (K / n) and dark variance."""
+    from .photosites import row_noise_variance_e2
+
+    p = model.profile
+    k = model.gain_dn_per_e(iso)
+    temporal_e2 = model.read_noise_e(iso, include_row=False) ** 2 \
+        + p.dark_current_e_per_s * exposure_time_s
+    row = row_noise_variance_e2(p.row_noise_e, sites.rows)
+    storage = 1.0 / (12.0 * dn_scale ** 2) if dn_scale > 1 else 0.0
+    out: dict[str, Any] = {"photosites": list(sites.counts), "rows": sites.rows,
+                           "model": sites.model, "dn_scale": dn_scale,
+                           "gain_dn_per_e": {}, "dark_variance_dn2": {}}
+    for c in "RGB":
+        i = CHANNEL_INDEX[c]
+        n = sites.counts[i]
+        out["gain_dn_per_e"][c] = k / n
+        out["dark_variance_dn2"][c] = ((k * k * temporal_e2 + QUANTISATION_VARIANCE_DN2) / n
+                                       + k * k * row[i] + storage)
+    return out
 
 
 def _read_planes(path: Path, channel: str) -> tuple[np.ndarray, float]:
@@ -187,9 +243,11 @@ def _read_planes(path: Path, channel: str) -> tuple[np.ndarray, float]:
     return np.concatenate(parts), black
 
 
-def _pair_stats(root: Path, frames, channel: str) -> tuple[float, float]:
+def _pair_stats(root: Path, frames, channel: str, dn_scale: int = 1) -> tuple[float, float]:
+    """Mean (DN) and temporal variance (DN^2) of a pair of frames (stored units / dn_scale)."""
     a, _ = _read_planes(root / frames[0], channel)
     b, _ = _read_planes(root / frames[1], channel)
+    a, b = a / dn_scale, b / dn_scale
     return 0.5 * (a.mean() + b.mean()), 0.5 * float(np.var(a - b))
 
 
@@ -215,9 +273,17 @@ def analyse_flatfield(out_dir: str | os.PathLike, *, channel: str = "G",
         p = Path(rel)
         if p.is_absolute() or ".." in p.parts:
             raise InputError(f"{root}: frame path {rel!r} leaves the folder")
-    mu_dark, var_dark = _pair_stats(root, record["dark_frames"], channel)
+    from .dng import read_noise_profile
+    from .photosites import row_noise_variance_e2
+
+    scale = int(record.get("dn_scale", 1))
+    sites = record.get("photosites", {"counts_rgb": [1, 1, 1], "rows": 1})
+    ci = CHANNEL_INDEX[channel]
+    n = int(sites["counts_rgb"][ci])
+    mu_dark, var_dark = _pair_stats(root, record["dark_frames"], channel, scale)
     photons = np.array([lv["photons_mean"] for lv in record["levels"]])
-    stats = np.array([_pair_stats(root, lv["frames"], channel) for lv in record["levels"]])
+    stats = np.array([_pair_stats(root, lv["frames"], channel, scale)
+                      for lv in record["levels"]])
     mu, var = stats[:, 0], stats[:, 1]
     i_sat = int(np.argmax(var))
     mu_sat = float(mu[i_sat])
@@ -227,16 +293,36 @@ def analyse_flatfield(out_dir: str | os.PathLike, *, channel: str = "G",
     if lin.sum() < 3:
         raise InputError(f"{root}: fewer than 3 levels in the linear range; use more --levels")
     gain = float((x[lin] * y[lin]).sum() / (x[lin] ** 2).sum())
-    read_noise_e = math.sqrt(max(var_dark - QUANTISATION_VARIANCE_DN2, 0.0)) / gain
-    sat_e = (mu_sat - mu_dark) / gain
+    k_ph = gain * n  # the photosite's gain: the slope of an n-photosite mean is K / n
+    # Temporal dark noise of one photosite: quantisation (1/12 per photosite, averaged, plus
+    # the storage step) removed; row noise averages over rows, not photosites, so the
+    # profile's row share of the site is taken out before scaling by n and added back.
+    quant = QUANTISATION_VARIANCE_DN2 / n + (1.0 / (12.0 * scale ** 2) if scale > 1 else 0.0)
+    row_e = float(record["nominal"]["read_noise_components_e"].get("row", 0.0))
+    row_site_dn2 = k_ph ** 2 * row_noise_variance_e2(row_e, int(sites.get("rows", 1)))[ci]
+    read_var_dn2 = max(var_dark - quant - row_site_dn2, 0.0) * n + (k_ph * row_e) ** 2
+    read_noise_e = math.sqrt(read_var_dn2) / k_ph
+    sat_e = (mu_sat - mu_dark) / k_ph
     # The clip plateau: the mean of the brightest level (every pixel saturated).
-    plateau_e = (float(mu[-1]) - mu_dark) / gain
+    plateau_e = (float(mu[-1]) - mu_dark) / k_ph
     # Quantum efficiency: responsivity R = K * eta, the slope of mu_y - mu_dark on photons.
     resp = float((photons[lin] * x[lin]).sum() / (photons[lin] ** 2).sum())
-    qe = resp / gain
+    qe = resp / k_ph
+    # The measurement as a DNG NoiseProfile (variance of x = (v - B) / (W - B)) and the tag.
+    span = float(record["white_level"] - record["black_level"])
+    tag = read_noise_profile(root / record["dark_frames"][0])
+    noise_prof = {
+        "measured": {"S": gain / span, "O": var_dark / span ** 2},
+        "tag": None if tag is None else {"S": tag[2 * ci] if len(tag) == 6 else tag[0],
+                                         "O": tag[2 * ci + 1] if len(tag) == 6 else tag[1]},
+        "tag_values": tag,
+    }
     result = {
         "channel": channel,
+        "photosites_averaged": n,
+        "dn_scale": scale,
         "gain_dn_per_e": gain,
+        "photosite_gain_dn_per_e": k_ph,
         "read_noise_e": read_noise_e,
         "dark_mean_dn": mu_dark,
         "dark_variance_dn2": var_dark,
@@ -248,6 +334,7 @@ def analyse_flatfield(out_dir: str | os.PathLike, *, channel: str = "G",
         "linear_range_levels": [int(i) for i in np.flatnonzero(lin)],
         "levels": [{"photons_mean": float(p), "mean_dn": float(m), "variance_dn2": float(v)}
                    for p, m, v in zip(photons, mu, var)],
+        "noise_profile": noise_prof,
         "nominal": record["nominal"],
         "iso": record["iso"],
         "sensor": record["sensor"]["name"],

@@ -26,12 +26,12 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import math
 import os
 import re
-import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -40,7 +40,13 @@ from .errors import InputError
 from .exposure import (ExposureRule, check_rule_against_profile, choose_exposure,
                        incident_equivalent_luminance, meter_luminance, parse_exposure_config,
                        scene_illuminance_lux)
+from .captures import SceneTask, dataset_ids, make_scene
+from .runner import RunReport, import_ray, run_tasks  # noqa: F401  (re-exported)
+from .photosites import (PASCALRAW_PHOTOSITES, Photosites, noise_profile, parse_photosites,
+                         resolve_photosites)
 from .sensor import CameraSettings, SensorModel, SensorProfile, load_profile
+
+__all__ = ["PASCALRAW_PHOTOSITES", "Job", "build_job", "generate_dataset", "item_id", "item_seed"]
 
 STATE_FILE = ".rawsight-generate.json"
 ID_DIGITS = 6
@@ -95,9 +101,16 @@ class Job:
     height: int = 400
     spp: int = 64
     seed: int = 0
-    photosites_averaged: int | tuple[int, int, int] = 1
+    photosites_averaged: str | tuple[int, int, int] = "area"
     rgb: bool = True
     config_path: str | None = None
+    captures_per_scene: int = 1
+
+    def photosites(self) -> Photosites:
+        """Photosites per output site (``area``: from the profile's resolution and the size)."""
+        p = self.profile
+        return resolve_photosites(self.photosites_averaged, p.width, p.height,
+                                  self.width, self.height)
 
     def config(self) -> dict[str, Any]:
         """The dataset config recorded in ``manifest.json`` (what reproduces the data)."""
@@ -111,6 +124,8 @@ class Job:
             "photosites_averaged": (list(self.photosites_averaged)
                                     if isinstance(self.photosites_averaged, tuple)
                                     else self.photosites_averaged),
+            "photosites": self.photosites().to_dict(),
+            "captures_per_scene": self.captures_per_scene,
             "rgb": self.rgb,
         }
 
@@ -122,45 +137,17 @@ def _plain(obj: Any) -> Any:
     return json.loads(json_bytes(obj))
 
 
-#: PASCAL RAW's Bayer-preserving 10x down-sampling: R and B output sites average 25
-#: photosites, G sites 50 (both greens of 5 x 5 cells); see PAPER.md.
-PASCALRAW_PHOTOSITES = (25, 50, 25)
-
-
-def parse_photosites_averaged(value: Any) -> int | tuple[int, int, int]:
-    """``1``, ``"4"``, ``"25,50,25"`` (R, G, B) or ``"pascalraw"`` -> an int or 3 ints.
-
-    >>> parse_photosites_averaged("pascalraw")
-    (25, 50, 25)
-    """
-    if isinstance(value, str):
-        text = value.strip().lower()
-        if text == "pascalraw":
-            return PASCALRAW_PHOTOSITES
-        try:
-            parts = [int(v) for v in text.split(",")]
-        except ValueError:
-            raise InputError(f"--photosites-averaged must be N, R,G,B or pascalraw, got {value!r}") from None
-        value = parts[0] if len(parts) == 1 else tuple(parts)
-    if isinstance(value, (list, tuple)):
-        if len(value) != 3:
-            raise InputError(f"--photosites-averaged needs one number or three (R,G,B), got {value!r}")
-        vals = tuple(value)
-    else:
-        vals = (value,)
-    for v in vals:
-        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 10000:
-            raise InputError(f"--photosites-averaged must be integers in 1..10000, got {value!r}")
-    return vals[0] if len(vals) == 1 else (int(vals[0]), int(vals[1]), int(vals[2]))
-
-
 def build_job(*, sensor: str = "nikon-d3200", config_path: str | os.PathLike | None = None,
               width: int = 600, height: int = 400, spp: int = 64, seed: int = 0,
-              photosites_averaged: int | str | Sequence[int] = 1, rgb: bool = True) -> Job:
+              photosites_averaged: int | str | Sequence[int] = "area", rgb: bool = True,
+              captures_per_scene: int = 1) -> Job:
     """Load and check everything before any file is written (bad input -> InputError)."""
     from .scene import load_scene_config, validate_config
 
-    photosites_averaged = parse_photosites_averaged(photosites_averaged)
+    photosites_averaged = parse_photosites(photosites_averaged)
+    k = captures_per_scene
+    if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= 64:
+        raise InputError(f"--captures-per-scene must be an integer in 1..64, got {k!r}")
     for name, v, lo, hi in (("width", width, 8, 16384), ("height", height, 8, 16384),
                             ("spp", spp, 1, 65536)):
         if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
@@ -183,7 +170,8 @@ def build_job(*, sensor: str = "nikon-d3200", config_path: str | os.PathLike | N
     cfg = validate_config(cfg, where)
     return Job(profile=profile, scene_config=cfg, exposure=rule, width=width, height=height,
                spp=spp, seed=seed, photosites_averaged=photosites_averaged, rgb=rgb,
-               config_path=None if config_path is None else os.fspath(config_path))
+               config_path=None if config_path is None else os.fspath(config_path),
+               captures_per_scene=captures_per_scene)
 
 
 # --------------------------------------------------------------------------- one item
@@ -310,9 +298,9 @@ def write_capture(job: Job, capture: Capture, writer: DatasetWriter, out_id: str
     rng = stream_rng(capture.seed, STREAM_SENSOR, *sensor_key)
     # Canonical datasets are RGGB: the readout window starts on a red site (for an RGGB
     # profile that is its own phase; otherwise a one-site shift of the window).
+    sites = job.photosites()
     frame = model.expose(capture.radiance, settings, rng, cfa_pattern="RGGB",
-                         sensor_width_mm=cam.sensor_width_mm,
-                         photosites_averaged=job.photosites_averaged,
+                         sensor_width_mm=cam.sensor_width_mm, photosites_averaged=sites,
                          where=f"item {out_id} radiance")
     rgb = None
     isp = {"demosaic": "Malvar 2004 (colour-demosaicing)", "white_balance": "AsShotNeutral (D65)",
@@ -327,9 +315,9 @@ def write_capture(job: Job, capture: Capture, writer: DatasetWriter, out_id: str
     sensor["readout_cfa_pattern"] = "RGGB"
     sensor["gain_dn_per_e"] = frame.gain_dn_per_e
     sensor["read_noise_e"] = model.read_noise_e(iso)
-    sensor["photosites_averaged"] = (list(job.photosites_averaged)
-                                     if isinstance(job.photosites_averaged, tuple)
-                                     else job.photosites_averaged)
+    sensor["photosites_averaged"] = list(sites.counts)
+    sensor["photosites"] = sites.to_dict()
+    nprof = capture_noise_profile(model, frame, exposure_time_s)
     meta = {
         "source": "synth",
         "sensor": sensor,
@@ -342,6 +330,8 @@ def write_capture(job: Job, capture: Capture, writer: DatasetWriter, out_id: str
         "render": {"width": job.width, "height": job.height, "spp": job.spp,
                    "stats": deterministic_stats(capture.stats)},
         "raw_stats": {"saturated_fraction": frame.stats["saturated_fraction"]},
+        "raw_storage": raw_storage_record(frame, profile),
+        "dng": {**dng_identity(profile), "noise_profile": nprof},
         "isp": isp if job.rgb else None,
         "software": software_versions(capture.stats),
     }
@@ -350,9 +340,53 @@ def write_capture(job: Job, capture: Capture, writer: DatasetWriter, out_id: str
     return writer.write_item(out_id, mosaic=frame.mosaic, cfa_pattern="RGGB",
                              black_level=frame.black_level, white_level=frame.white_level,
                              camera=settings.to_dict(), objects=capture.labels, meta=meta,
-                             rgb=rgb, make=profile.make, model=profile.model,
+                             rgb=rgb, **dng_identity(profile), noise_profile=nprof,
                              color_matrix=profile.color_matrix,
                              as_shot_neutral=profile.as_shot_neutral)
+
+
+#: DNG Make of every synthetic file: the simulator, so that LibRaw applies no camera table.
+DNG_MAKE = "rawsight"
+
+
+def dng_model(profile: SensorProfile) -> str:
+    """DNG Model of a synthetic file: ``rawsight synth PROFILE``."""
+    return f"rawsight synth {profile.name}"
+
+
+def emulated_camera(profile: SensorProfile) -> str:
+    """The emulated camera (DNG UniqueCameraModel), e.g. ``NIKON CORPORATION NIKON D3200``."""
+    return f"{profile.make} {profile.model}"
+
+
+def dng_identity(profile: SensorProfile) -> dict[str, str]:
+    """Make, Model and UniqueCameraModel of every synthetic DNG (generate and flatfield)."""
+    return {"make": DNG_MAKE, "model": dng_model(profile),
+            "unique_camera_model": emulated_camera(profile)}
+
+
+def capture_noise_profile(model: SensorModel, frame, exposure_time_s: float) -> list[float]:
+    """The DNG NoiseProfile of a :class:`synth.sensor.RawFrame` from the model at its ISO.
+
+    Temporal noise per photosite: read noise (pre and post amplifier) and dark shot noise;
+    row noise enters per site with the rows its photosites span (generate and flatfield).
+    """
+    profile = model.profile
+    sites = frame.photosites
+    temporal_e = math.sqrt(model.read_noise_e(frame.iso, include_row=False) ** 2
+                           + profile.dark_current_e_per_s * exposure_time_s)
+    return noise_profile(gain_dn_per_e=frame.gain_dn_per_e, temporal_noise_e=temporal_e,
+                         counts=sites.counts, black_dn=frame.black_level / frame.dn_scale,
+                         white_dn=frame.white_level / frame.dn_scale, dn_scale=frame.dn_scale,
+                         row_noise_e=profile.row_noise_e, rows=sites.rows)
+
+
+def raw_storage_record(frame, profile: SensorProfile) -> dict[str, Any]:
+    """How stored values relate to DN: ``value = DN * dn_scale`` (black and white too)."""
+    return {"dn_scale": frame.dn_scale, "black_level": frame.black_level,
+            "white_level": frame.white_level, "black_level_dn": frame.black_level / frame.dn_scale,
+            "white_level_dn": frame.white_level / frame.dn_scale, "adc_bits": profile.adc_bits,
+            "units": "stored value = mean DN of the averaged photosites x dn_scale, rounded"}
 
 
 def _renderer(renderer=None, scene_config: Mapping[str, Any] | None = None):
@@ -362,33 +396,6 @@ def _renderer(renderer=None, scene_config: Mapping[str, Any] | None = None):
     from .render import Renderer
 
     return Renderer.from_config(scene_config or {})
-
-
-@dataclass(frozen=True)
-class ItemTask:
-    job: Job
-    out_dir: str
-    index: int
-    threads: int | None = None
-
-
-def make_item(task: ItemTask, renderer=None) -> dict[str, Any]:
-    """Make and write item ``task.index`` (the per-item function of every runner)."""
-    import time
-
-    _limit_threads(task.threads)
-    t0 = time.perf_counter()
-    job = task.job
-    r = _renderer(renderer, job.scene_config)
-    capture = capture_item(job, task.index, r)
-    t1 = time.perf_counter()
-    record = write_capture(job, capture, DatasetWriter(task.out_dir), item_id(task.index),
-                           iso=capture.exposure.iso,
-                           exposure_time_s=capture.exposure.exposure_time_s,
-                           f_number=capture.exposure.f_number)
-    t2 = time.perf_counter()
-    return {"id": item_id(task.index), "objects": len(record["objects"]),
-            "render_s": t1 - t0, "write_s": t2 - t1}
 
 
 def _limit_threads(threads: int | None) -> None:
@@ -401,124 +408,6 @@ def _limit_threads(threads: int | None) -> None:
         drjit.set_thread_count(int(threads))
     except Exception:  # no Dr.Jit (tests with a fake renderer): nothing to limit
         pass
-
-
-# --------------------------------------------------------------------------- running tasks
-
-
-@dataclass
-class RunReport:
-    done: list[str] = field(default_factory=list)
-    skipped: list[str] = field(default_factory=list)
-    failed: dict[str, str] = field(default_factory=dict)
-    results: list[dict] = field(default_factory=list)
-
-
-def _describe(exc: BaseException) -> str:
-    if isinstance(exc, InputError):
-        return str(exc)
-    return f"{type(exc).__name__}: {exc}"
-
-
-def run_tasks(fn: Callable, tasks: Sequence[Any], keys: Sequence[str], *, workers: int = 1,
-              ray_address: str | None = None, renderer=None, progress: bool = True,
-              desc: str = "items") -> RunReport:
-    """Run ``fn(task)`` for every task: in-process, in worker processes, or on Ray.
-
-    Failures are reported per key and the others go on.
-    """
-    from tqdm import tqdm
-
-    report = RunReport()
-    bar = tqdm(total=len(tasks), desc=desc, unit="item", disable=not progress)
-
-    def done(key, result=None, exc=None):
-        if exc is not None:
-            report.failed[key] = _describe(exc)
-            tqdm.write(f"failed: {key}: {report.failed[key]}", file=sys.stderr)
-        else:
-            report.done.append(key)
-            report.results.append(result)
-        bar.update()
-
-    try:
-        if ray_address is not None:
-            _run_ray(fn, tasks, keys, ray_address, workers, done)
-        elif workers <= 1:
-            for key, task in zip(keys, tasks):
-                try:
-                    res = fn(task, renderer) if renderer is not None else fn(task)
-                except KeyboardInterrupt:
-                    raise
-                except Exception as exc:  # a bad item is reported, the others go on
-                    done(key, exc=exc)
-                else:
-                    done(key, res)
-        else:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor, as_completed
-
-            ctx = multiprocessing.get_context("spawn")
-            pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
-            try:
-                futures = {pool.submit(fn, task): key for key, task in zip(keys, tasks)}
-                for fut in as_completed(futures):
-                    key = futures[fut]
-                    try:
-                        res = fut.result()
-                    except Exception as exc:
-                        done(key, exc=exc)
-                    else:
-                        done(key, res)
-            except BaseException:
-                pool.shutdown(wait=False, cancel_futures=True)
-                raise
-            pool.shutdown(wait=True)
-    finally:
-        bar.close()
-    return report
-
-
-def import_ray():
-    try:
-        import ray
-    except ImportError:
-        raise InputError("--ray needs Ray, an optional extra: pip install 'rawsight[distributed]' "
-                         "(or: pip install ray)") from None
-    return ray
-
-
-def _run_ray(fn, tasks, keys, address: str, workers: int, done) -> None:
-    """Tasks on a Ray cluster: ``auto`` joins a local one or starts it, else ``ADDRESS``."""
-    ray = import_ray()
-    started = False
-    if not ray.is_initialized():
-        kwargs: dict[str, Any] = {"ignore_reinit_error": True, "include_dashboard": False,
-                                  "log_to_driver": False, "configure_logging": False}
-        if address == "auto":
-            kwargs["num_cpus"] = max(1, workers if workers > 1 else (os.cpu_count() or 1))
-        else:
-            kwargs["address"] = address
-        try:
-            ray.init(**kwargs)
-        except Exception as exc:  # no cluster at ADDRESS, port in use, ...
-            raise InputError(f"--ray {address}: cannot start or join a Ray cluster ({exc})") from None
-        started = True
-    try:
-        remote = ray.remote(num_cpus=1, max_retries=0)(fn)
-        refs = {remote.remote(task): key for key, task in zip(keys, tasks)}
-        pending = list(refs)
-        while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
-            for ref in ready:
-                try:
-                    done(refs[ref], ray.get(ref))
-                except Exception as exc:
-                    cause = getattr(exc, "cause", None)
-                    done(refs[ref], exc=cause if isinstance(cause, BaseException) else exc)
-    finally:
-        if started:
-            ray.shutdown()
 
 
 # --------------------------------------------------------------------------- the folder
@@ -540,7 +429,8 @@ def check_output_folder(out: Path) -> None:
         raise InputError(f"{out}: the output folder is not writable")
 
 
-def prepare_folder(out: Path, state: Mapping[str, Any], *, force: bool, n: int) -> DatasetWriter:
+def prepare_folder(out: Path, state: Mapping[str, Any], *, force: bool, n: int,
+                   ids: Sequence[str] | None = None) -> DatasetWriter:
     """Check an existing folder against ``state`` (config + seed), clean it, write the state."""
     import json
 
@@ -572,7 +462,7 @@ def prepare_folder(out: Path, state: Mapping[str, Any], *, force: bool, n: int) 
             state_path.unlink(missing_ok=True)
     # Items outside the requested ids: committed ones are refused (unless --force),
     # uncommitted leftovers removed, so the folder ends up as a fresh run would make it.
-    wanted = {item_id(i) for i in range(n)}
+    wanted = set(ids) if ids is not None else {item_id(i) for i in range(n)}
     stray = set()
     for sub, ext in (("raw", ".dng"), ("rgb", ".png"), ("annotations", ".xml"), ("meta", ".json")):
         if (out / sub).is_dir():
@@ -596,7 +486,10 @@ def prepare_folder(out: Path, state: Mapping[str, Any], *, force: bool, n: int) 
 def generate_dataset(job: Job, out_dir: str | os.PathLike, n: int, *, workers: int = 1,
                      ray_address: str | None = None, force: bool = False, renderer=None,
                      progress: bool = True) -> dict[str, Any]:
-    """Generate (or finish) a canonical dataset of ``n`` items in ``out_dir``.
+    """Generate (or finish) a canonical dataset of ``n`` scenes in ``out_dir``.
+
+    Each scene is rendered once and gives ``job.captures_per_scene`` items
+    (:mod:`synth.captures`: ids, seeds, exposure per capture, splits by scene).
 
     Returns a report: ``made``, ``kept`` (already complete), ``failed`` ({id: reason}),
     ``manifest`` (None when items failed: rerun to retry them).
@@ -610,29 +503,36 @@ def generate_dataset(job: Job, out_dir: str | os.PathLike, n: int, *, workers: i
     out = Path(out_dir)
     check_output_folder(out)
     config = job.config()
-    writer = prepare_folder(out, {"config": config, "seed": job.seed, "n": n}, force=force, n=n)
-    ids = [item_id(i) for i in range(n)]
-    todo, kept = [], []
-    for i, iid in enumerate(ids):
-        if writer.is_complete(iid):
-            kept.append(iid)
+    k = job.captures_per_scene
+    entries = dataset_ids(n, k)
+    ids = [e[0] for e in entries]
+    writer = prepare_folder(out, {"config": config, "seed": job.seed, "n": n}, force=force, n=n,
+                            ids=ids)
+    missing: dict[int, list[int]] = {}
+    kept = []
+    for cid, i, j in entries:
+        if writer.is_complete(cid):
+            kept.append(cid)
         else:
-            writer.remove_partial(iid)
-            todo.append(i)
+            writer.remove_partial(cid)
+            missing.setdefault(i, []).append(j)
     threads = None
     if workers > 1 or ray_address is not None:
         threads = max(1, (os.cpu_count() or 1) // max(workers, 1))
-    tasks = [ItemTask(job=job, out_dir=str(out), index=i, threads=threads) for i in todo]
-    if renderer is None and todo and workers <= 1 and ray_address is None:
+    tasks = [SceneTask(job=job, out_dir=str(out), index=i, captures=tuple(js), threads=threads)
+             for i, js in sorted(missing.items())]
+    if renderer is None and tasks and workers <= 1 and ray_address is None:
         renderer = _renderer(None, job.scene_config)  # one renderer for all in-process items
-    report = run_tasks(make_item, tasks, [item_id(i) for i in todo], workers=workers,
+    report = run_tasks(make_scene, tasks, [item_id(t.index) for t in tasks], workers=workers,
                        ray_address=ray_address, renderer=renderer, progress=progress,
                        desc="generate")
-    result = {"out": str(out), "made": sorted(report.done), "kept": kept,
+    made = sorted(c for r in report.results for c in r["ids"])
+    result = {"out": str(out), "made": made, "kept": kept,
               "failed": dict(sorted(report.failed.items())), "manifest": None,
               "timings": report.results}
     if report.failed:
         return result
-    result["manifest"] = writer.finalize(ids, config=config, seed=job.seed)
+    result["manifest"] = writer.finalize(ids, config=config, seed=job.seed,
+                                         groups=[item_id(e[1]) for e in entries])
     (out / STATE_FILE).unlink(missing_ok=True)
     return result

@@ -13,9 +13,14 @@ pinhole view at mid-exposure) and records which object it hits first: the instan
   unoccluded object, up to pixel-centre ties).
 - ``truncated``: the object's full silhouette is cut by the image border (or reaches
   behind the camera).
-- objects below ``drop_below_pixels`` visible pixels are left out; below
-  ``difficult_below_pixels`` or more occluded than ``difficult_above_occlusion`` they are
-  kept with ``difficult: true``.
+- the thresholds are fractions of the frame's area, so that the same scene gets the same
+  labels at every rendered resolution: objects with fewer visible pixels than
+  ``drop_below_frame_fraction`` of the frame (at least :data:`MIN_LABEL_PIXELS`) are left out;
+  below ``difficult_below_frame_fraction`` (default 0.001: smaller than a W/32 x H/32 patch,
+  one cell of the detector's stride-32 level; 60 px at 300 x 200, 240 px at 600 x 400) or
+  more occluded than ``difficult_above_occlusion`` (the share of the object's own silhouette
+  hidden by other geometry) they are kept with ``difficult: true``. Detectors train with
+  difficult boxes as ignore regions and evaluation ignores them, as in PASCAL VOC.
 
 >>> ids = np.zeros((4, 6), np.uint16); ids[1:3, 2:5] = 7
 >>> instance_boxes(ids)
@@ -153,13 +158,17 @@ def view_pose(obj, camera) -> str:
     return "Right" if float(heading @ right) > 0 else "Left"
 
 
+#: Fewest visible pixels an object needs for a label at any resolution.
+MIN_LABEL_PIXELS = 4
+
+
 def compute_labels(
     instances: np.ndarray,
     scene,
     meshes: Mapping[int, Sequence[tuple[np.ndarray, np.ndarray]]] | None = None,
     *,
-    drop_below_pixels: int = 12,
-    difficult_below_pixels: int = 100,
+    drop_below_frame_fraction: float = 0.0002,
+    difficult_below_frame_fraction: float = 0.001,
     difficult_above_occlusion: float = 0.85,
 ) -> list[dict]:
     """Labels for the target objects (``cls`` not None) of ``scene`` in an instance image.
@@ -172,6 +181,8 @@ def compute_labels(
     from . import assets
 
     height, width = instances.shape
+    drop_below = max(MIN_LABEL_PIXELS, drop_below_frame_fraction * height * width)
+    difficult_below = difficult_below_frame_fraction * height * width
     boxes = instance_boxes(instances)
     cam = scene.camera
     f, _, _ = cam.frame()
@@ -180,7 +191,7 @@ def compute_labels(
         if obj.cls is None or obj.id not in boxes:
             continue
         box, visible = boxes[obj.id]
-        if visible < drop_below_pixels:
+        if visible < drop_below:
             continue
         parts = meshes.get(obj.id) if meshes is not None else None
         if parts is None:
@@ -188,7 +199,7 @@ def compute_labels(
         fp = footprint(parts, cam, width, height)
         occl = 0.0 if fp.pixels <= 0 else float(np.clip(1.0 - visible / fp.pixels, 0.0, 1.0))
         truncated = fp.truncated or box[0] == 0 or box[1] == 0 or box[2] == width or box[3] == height
-        difficult = visible < difficult_below_pixels or occl > difficult_above_occlusion
+        difficult = visible < difficult_below or occl > difficult_above_occlusion
         depth = float((np.asarray(obj.pose.position_m) - np.asarray(cam.position_m)) @ f)
         out.append({
             "id": int(obj.id),

@@ -187,8 +187,8 @@ SCHEMA: dict[str, Any] = {
         },
     },
     "labels": {
-        "drop_below_pixels": _i(12, 0, 10**7),
-        "difficult_below_pixels": _i(100, 0, 10**7),
+        "drop_below_frame_fraction": _p(0.0002),
+        "difficult_below_frame_fraction": _p(0.001),
         "difficult_above_occlusion": _p(0.85),
     },
     "render": {
@@ -307,11 +307,11 @@ def validate_config(config: Mapping, source: str = "config") -> dict:
     for key in OWN_SECTIONS:
         out[key] = _validate_section(SCHEMA[key], config.get(key), source, key)
     lab = out["labels"]
-    if lab["difficult_below_pixels"] < lab["drop_below_pixels"]:
+    if lab["difficult_below_frame_fraction"] < lab["drop_below_frame_fraction"]:
         raise InputError(
-            f"{source}: labels.difficult_below_pixels = {lab['difficult_below_pixels']} is "
-            f"not allowed; allowed: >= labels.drop_below_pixels "
-            f"({lab['drop_below_pixels']})"
+            f"{source}: labels.difficult_below_frame_fraction = "
+            f"{lab['difficult_below_frame_fraction']} is not allowed; allowed: >= "
+            f"labels.drop_below_frame_fraction ({lab['drop_below_frame_fraction']})"
         )
     return out
 

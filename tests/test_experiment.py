@@ -426,7 +426,8 @@ def test_benchmark_definition_spans_the_camera_settings():
     assert len(set(iso)) >= 8 and len(set(t)) >= 10 and len(set(f)) >= 8  # widely spread
     readme = (ROOT / "datasets" / "README.md").read_text()
     assert "--config datasets/bench.yaml" in readme and f"--sensor {bench['sensor']}" in readme
-    assert f"--n {bench['train_test']['n']}" in readme
+    assert f"--n {bench['train_test']['scenes']}" in readme
+    assert f"--captures-per-scene {bench['train_test']['captures_per_scene']}" in readme
     assert f"--seed {bench['train_test']['seed']}" in readme
     assert f"--seed {bench['sweeps']['seed']}" in readme
     assert f"--scenes {bench['sweeps']['scenes']}" in readme

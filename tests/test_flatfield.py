@@ -8,6 +8,7 @@ import pytest
 import rawpy
 
 from synth.cli import main
+from synth.dng import read_noise_profile
 from synth.flatfield import analyse_flatfield
 from synth.sensor import SensorModel, load_profile
 
@@ -83,11 +84,69 @@ def test_high_iso_photon_transfer(tmp_path):
     assert a["read_noise_e"] < model.read_noise_e(100) * 0.7
 
 
+def test_flatfield_dngs_say_what_made_them_and_carry_the_noise_profile(d3200_iso100):
+    """Make/Model the simulator's (as generate writes them); the NoiseProfile is the measured."""
+    import tifffile
+
+    rec = json.loads((d3200_iso100 / "flatfield.json").read_text())
+    frame = d3200_iso100 / rec["levels"][5]["frames"][0]
+    with tifffile.TiffFile(frame) as tf:
+        tags = tf.pages[0].tags
+        ident = {k: tags[k].value for k in ("Make", "Model", "UniqueCameraModel")}
+    assert ident == {"Make": "rawsight", "Model": "rawsight synth nikon-d3200",
+                     "UniqueCameraModel": "NIKON CORPORATION NIKON D3200"}
+    with rawpy.imread(str(frame)) as raw:  # single photosites: stored in DN
+        assert raw.white_level == rec["white_level"] == 4025 and rec["dn_scale"] == 1
+        assert list(raw.black_level_per_channel) == [rec["black_level"]] * 4
+    tag = read_noise_profile(frame)
+    assert tag == rec["dng"]["noise_profile"] and len(tag) == 6
+    a = analyse_flatfield(d3200_iso100, plot=False)
+    m, t = a["noise_profile"]["measured"], a["noise_profile"]["tag"]
+    assert t == {"S": tag[2], "O": tag[3]}  # the G plane
+    assert m["S"] == pytest.approx(t["S"], rel=0.03)
+    assert m["O"] == pytest.approx(t["O"], rel=0.05)
+
+
+@pytest.mark.parametrize("averaged, size, n_g", [
+    ("4", "96x96", 4),                # simulated photosite by photosite
+    ("pascalraw", "128x128", 50),     # (25, 50, 25): by moments
+    ("area", "300x200", 201),         # the 300 x 200 benchmark's footprint (100, 201, 100)
+])
+def test_photon_transfer_slope_of_an_n_photosite_mean_is_gain_over_n(tmp_path, averaged, size,
+                                                                     n_g):
+    out = tmp_path / "ff"
+    assert main(["flatfield", "--sensor", "nikon-d3200", "--iso", "400", "--out", str(out),
+                 "--size", size, "--quiet", "--no-analysis",
+                 "--photosites-averaged", averaged]) == 0
+    rec = json.loads((out / "flatfield.json").read_text())
+    assert rec["photosites"]["counts_rgb"][1] == n_g and rec["dn_scale"] == 16
+    a = analyse_flatfield(out, plot=False)
+    n = a["nominal"]
+    k = SensorModel(load_profile("nikon-d3200")).gain_dn_per_e(400)
+    assert a["photosites_averaged"] == n_g
+    # variance vs mean in DN of the stored (averaged) values: the photosite's gain / n
+    assert a["gain_dn_per_e"] == pytest.approx(k / n_g, rel=0.03)
+    assert n["site"]["gain_dn_per_e"]["G"] == pytest.approx(k / n_g)
+    assert a["photosite_gain_dn_per_e"] == pytest.approx(n["gain_dn_per_e"], rel=0.03)
+    assert a["dark_variance_dn2"] == pytest.approx(n["site"]["dark_variance_dn2"]["G"], rel=0.05)
+    assert a["read_noise_e"] == pytest.approx(n["dark_noise_e"], rel=0.05)
+    assert a["saturation_plateau_e"] == pytest.approx(n["saturation_e"], rel=0.02)
+    assert a["quantum_efficiency"] == pytest.approx(n["quantum_efficiency"]["G"], rel=0.05)
+    # stored as generate stores averaged sites: 16 units per DN, black and white scaled
+    with rawpy.imread(str(out / rec["dark_frames"][0])) as raw:
+        assert raw.white_level == 4025 * 16
+        assert list(raw.black_level_per_channel) == [rec["black_level"] * 16] * 4
+    m, t = a["noise_profile"]["measured"], a["noise_profile"]["tag"]
+    assert m["S"] == pytest.approx(t["S"], rel=0.03)
+    assert m["O"] == pytest.approx(t["O"], rel=0.05)
+
+
 @pytest.mark.parametrize("argv, message", [
     (["--sensor", "nikon-d9", "--iso", "100"], "unknown sensor"),
     (["--sensor", "nikon-d3200", "--iso", "50"], "ISO 50 is outside"),
     (["--sensor", "nikon-d3200", "--iso", "100", "--exposure-time-s", "-1"], "positive"),
     (["--sensor", "nikon-d3200", "--iso", "100", "--size", "127x128"], "even"),
+    (["--sensor", "nikon-d3200", "--iso", "100", "--photosites-averaged", "0"], "1..100000"),
 ])
 def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, argv, message):
     out = tmp_path / "never"

@@ -162,14 +162,35 @@ def test_labels_cover_exactly_their_instance_pixels(default_renders):
             assert mask[y1:y2, x1].any() and mask[y1:y2, x2 - 1].any()
             assert 0.0 <= lab["occlusion"] <= 1.0
             assert lab["class"] == scene.object(lab["id"]).cls
-            if lab["visible_pixels"] < 100:
+            if lab["visible_pixels"] < 0.001 * W * H:  # scenes/street.yaml's default
                 assert lab["difficult"]
             seen += 1
         labelled = {lab["id"] for lab in res.labels}
         for o in scene.targets():  # unlabelled targets are (nearly) invisible
             if o.id not in labelled:
-                assert (ids == o.id).sum() < 12
+                assert (ids == o.id).sum() < max(4, 0.0002 * W * H)
     assert seen > 0
+
+
+def test_difficult_and_dropped_do_not_depend_on_the_resolution(default_renders):
+    """The same instance image at twice the resolution (each pixel 2 x 2) keeps the same
+    labels and the same difficult flags: the thresholds are fractions of the frame (only the
+    4-pixel floor of labels.MIN_LABEL_PIXELS is absolute)."""
+    from synth.labels import compute_labels
+
+    compared = 0
+    for scene, res in default_renders:
+        big = np.kron(res.instances, np.ones((2, 2), dtype=res.instances.dtype))
+        small = {lab["id"]: lab for lab in compute_labels(res.instances, scene)}
+        large = {lab["id"]: lab for lab in compute_labels(big, scene)}
+        # equal sets, but for objects under the 4-pixel floor at the small size
+        assert set(small) == {i for i, lab in large.items() if lab["visible_pixels"] >= 16}
+        for oid, lab in small.items():
+            assert large[oid]["visible_pixels"] == 4 * lab["visible_pixels"]
+            if abs(large[oid]["occlusion"] - 0.85) > 0.05:  # not at the occlusion threshold
+                assert large[oid]["difficult"] == lab["difficult"]
+            compared += 1
+    assert compared > 0
 
 
 def test_noise_floor_is_measured_and_recorded(default_renders, tmp_path):

@@ -74,8 +74,9 @@ def test_unknown_sensor_is_a_clear_error():
 def test_a_profile_value_without_source_is_refused(tmp_path):
     text = (load_profile("nikon-d3200").path and
             open(load_profile("nikon-d3200").path).read())
-    bad = text.replace('  source: "LibRaw src/tables/colordata.cpp D3200 entry: t_maximum = 0xfb9 = 4025"\n',
-                       "")
+    start = text.index("white_level_dn:\n  value: 4025\n") + len("white_level_dn:\n  value: 4025\n")
+    end = text.index("\ncolor_matrix:", start) + 1
+    bad = text[:start] + text[end:]  # white_level_dn without its source
     assert bad != text
     (tmp_path / "bad.yaml").write_text(bad)
     with pytest.raises(InputError, match="white_level_dn.*'value' and 'source'"):
@@ -213,7 +214,8 @@ def test_averaging_photosites_lowers_noise_by_its_square_root():
         a, b = (model.photons_to_raw(photons, 800, 1e-3, np.random.default_rng(s),
                                      black_level=20, photosites_averaged=n) for s in (1, 2))
         ch = cfa_channel_map("RGGB", 128, 128) == 1
-        var[n] = 0.5 * (a.mosaic[ch].astype(float) - b.mosaic[ch]).var() - 1 / 12
+        var[n] = 0.5 * (a.mosaic_dn()[ch] - b.mosaic_dn()[ch]).var()
+    # Each photosite is rounded before the mean (its 1/12 DN^2 averages down with it).
     assert var[25] == pytest.approx(var[1] / 25, rel=0.15)
 
 

@@ -158,6 +158,20 @@ def test_camera_branch_learns_from_the_start_without_decay_on_its_gate(tiny_data
     assert "camera_grad_norm" not in raw.history[0]
 
 
+def test_train_command_starts_from_a_preset_and_overrides_it(tiny_data, tmp_path, capsys):
+    out = tmp_path / "preset"
+    args = ["train", "--data", f"{tiny_data}#train", "--model", "raw", "--preset", "smoke",
+            "--lr", "0.001", "--out", str(out), "--threads", "1", "--quiet"]
+    assert main(args) == 0, capsys.readouterr().err
+    config = yaml.safe_load((out / "config.yaml").read_text())
+    assert config["train"]["backbone"] == "mobilenet_v3" and config["train"]["epochs"] == 1
+    assert config["train"]["lr"] == 0.001  # the command line wins over the recipe
+    assert config["model"]["box_head_width"] == 32
+    assert main(["train", "--data", f"{tiny_data}#train", "--preset", "gpu", "--out",
+                 str(tmp_path / "x"), "--quiet"]) == 2
+    assert "unknown preset 'gpu'" in capsys.readouterr().err
+
+
 class NaNAfterFirstEpoch(torch.utils.data.Dataset):
     """Bad data reaching the model: every image turns to NaN from the second epoch on."""
 

@@ -133,9 +133,24 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="validate every N epochs (default 1)")
     p.add_argument("--resume", action="store_true",
                    help="continue the run in --out from its last.pt (same settings)")
+    p.add_argument("--preset", default=None, metavar="NAME",
+                   help="start from an experiment recipe (smoke, cpu-small, paper: see "
+                        "'detector experiment table1 --help'); options given here override it")
+    p.add_argument("--threads", type=_positive_int, default=None,
+                   help="torch CPU threads (default: torch's, one per core); use 1 when other "
+                        "jobs share the CPU")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     add_device_argument(p)
     p.set_defaults(func=run, device=None)
+
+
+def preset_fields(name: str, model: str) -> dict:
+    """The TrainConfig fields a named experiment recipe sets for one model kind."""
+    from ..experiment.presets import get_preset, kind_train_fields
+
+    fields = kind_train_fields(get_preset(name).resolved_recipe(), model)
+    fields.pop("model", None)
+    return fields
 
 
 def config_from_args(args: argparse.Namespace):
@@ -156,6 +171,11 @@ def config_from_args(args: argparse.Namespace):
             given.add(name)
     options = {MODEL_OPTION_ARGS[a]: getattr(args, a) for a in MODEL_OPTION_ARGS
                if getattr(args, a, None) is not None}
+    if getattr(args, "preset", None):
+        base = preset_fields(args.preset, kw.get("model", "raw-cam"))
+        options = {**base.pop("model_options", {}), **options}
+        kw = {**base, **kw}
+        given |= set(base)
     if options:
         kw["model_options"] = options
         given.add("model_options")
@@ -172,6 +192,10 @@ def run(args: argparse.Namespace) -> int:
     from ..engine.train import NonFiniteLossError, train
 
     cfg, given = config_from_args(args)
+    if args.threads:
+        import torch
+
+        torch.set_num_threads(args.threads)
     try:
         result = train(cfg, resume=args.resume, given=given)
     except NonFiniteLossError as exc:

@@ -21,10 +21,13 @@ def add_common_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--height", type=int, default=400, help="image height in pixels (even; default 400)")
     p.add_argument("--spp", type=int, default=64, help="samples per pixel (default 64)")
     p.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
-    p.add_argument("--photosites-averaged", default="1", metavar="N|R,G,B|pascalraw",
-                   help="each output site is the mean of this many same-colour photosites, "
-                        "as in Bayer-preserving down-sampling (less noise); 'pascalraw' = "
-                        "25,50,25 like the prepared PASCAL RAW mosaics (default 1)")
+    p.add_argument("--photosites-averaged", default="area",
+                   metavar="area|single|N|R,G,B|pascalraw",
+                   help="photosites each output site is the mean of: 'area' (default) the "
+                        "same-colour photosites of its footprint on the sensor (profile "
+                        "resolution / output size, as PASCAL RAW's down-sampling); 'single' one "
+                        "photosite (a full-resolution crop's noise); N or R,G,B given counts; "
+                        "'pascalraw' = 25,50,25")
     p.add_argument("--no-rgb", action="store_true", help="do not write the rgb/ID.png rendition")
     p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     p.add_argument("--ray", default=None, metavar="auto|ADDRESS",
@@ -40,7 +43,8 @@ def build_job_from_args(args: argparse.Namespace):
 
     return build_job(sensor=args.sensor, config_path=args.config, width=args.width,
                      height=args.height, spp=args.spp, seed=args.seed,
-                     photosites_averaged=args.photosites_averaged, rgb=not args.no_rgb)
+                     photosites_averaged=args.photosites_averaged, rgb=not args.no_rgb,
+                     captures_per_scene=getattr(args, "captures_per_scene", 1))
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -51,7 +55,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "apply the physical sensor model and write a canonical dataset "
                     "(docs/dataset-format.md). Rerun to resume after an interruption.",
     )
-    p.add_argument("--n", type=int, required=True, help="number of items")
+    p.add_argument("--n", type=int, required=True, help="number of scenes (renders)")
+    p.add_argument("--captures-per-scene", type=int, default=1, metavar="K",
+                   help="raw captures per render, each with its own exposure decision; ids "
+                        "SCENE_cJ when K > 1 (default 1: one item per scene, ids SCENE)")
     add_common_arguments(p)
     p.set_defaults(func=run)
 

@@ -1,0 +1,127 @@
+"""Running per-item tasks in-process, in worker processes or as Ray tasks (same results)."""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+from .errors import InputError
+
+
+@dataclass
+class RunReport:
+    done: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    failed: dict[str, str] = field(default_factory=dict)
+    results: list[dict] = field(default_factory=list)
+
+
+def _describe(exc: BaseException) -> str:
+    if isinstance(exc, InputError):
+        return str(exc)
+    return f"{type(exc).__name__}: {exc}"
+
+
+def run_tasks(fn: Callable, tasks: Sequence[Any], keys: Sequence[str], *, workers: int = 1,
+              ray_address: str | None = None, renderer=None, progress: bool = True,
+              desc: str = "items") -> RunReport:
+    """Run ``fn(task)`` for every task: in-process, in worker processes, or on Ray.
+
+    Failures are reported per key and the others go on.
+    """
+    from tqdm import tqdm
+
+    report = RunReport()
+    bar = tqdm(total=len(tasks), desc=desc, unit="item", disable=not progress)
+
+    def done(key, result=None, exc=None):
+        if exc is not None:
+            report.failed[key] = _describe(exc)
+            tqdm.write(f"failed: {key}: {report.failed[key]}", file=sys.stderr)
+        else:
+            report.done.append(key)
+            report.results.append(result)
+        bar.update()
+
+    try:
+        if ray_address is not None:
+            _run_ray(fn, tasks, keys, ray_address, workers, done)
+        elif workers <= 1:
+            for key, task in zip(keys, tasks):
+                try:
+                    res = fn(task, renderer) if renderer is not None else fn(task)
+                except KeyboardInterrupt:
+                    raise
+                except Exception as exc:  # a bad item is reported, the others go on
+                    done(key, exc=exc)
+                else:
+                    done(key, res)
+        else:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
+            ctx = multiprocessing.get_context("spawn")
+            pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+            try:
+                futures = {pool.submit(fn, task): key for key, task in zip(keys, tasks)}
+                for fut in as_completed(futures):
+                    key = futures[fut]
+                    try:
+                        res = fut.result()
+                    except Exception as exc:
+                        done(key, exc=exc)
+                    else:
+                        done(key, res)
+            except BaseException:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+            pool.shutdown(wait=True)
+    finally:
+        bar.close()
+    return report
+
+
+def import_ray():
+    try:
+        import ray
+    except ImportError:
+        raise InputError("--ray needs Ray, an optional extra: pip install 'rawsight[distributed]' "
+                         "(or: pip install ray)") from None
+    return ray
+
+
+def _run_ray(fn, tasks, keys, address: str, workers: int, done) -> None:
+    """Tasks on a Ray cluster: ``auto`` joins a local one or starts it, else ``ADDRESS``."""
+    ray = import_ray()
+    started = False
+    if not ray.is_initialized():
+        kwargs: dict[str, Any] = {"ignore_reinit_error": True, "include_dashboard": False,
+                                  "log_to_driver": False, "configure_logging": False}
+        if address == "auto":
+            kwargs["num_cpus"] = max(1, workers if workers > 1 else (os.cpu_count() or 1))
+        else:
+            kwargs["address"] = address
+        try:
+            ray.init(**kwargs)
+        except Exception as exc:  # no cluster at ADDRESS, port in use, ...
+            raise InputError(f"--ray {address}: cannot start or join a Ray cluster ({exc})") from None
+        started = True
+    try:
+        remote = ray.remote(num_cpus=1, max_retries=0)(fn)
+        refs = {remote.remote(task): key for key, task in zip(keys, tasks)}
+        pending = list(refs)
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            for ref in ready:
+                try:
+                    done(refs[ref], ray.get(ref))
+                except Exception as exc:
+                    cause = getattr(exc, "cause", None)
+                    done(refs[ref], exc=cause if isinstance(cause, BaseException) else exc)
+    finally:
+        if started:
+            ray.shutdown()
+
+

@@ -1,0 +1,119 @@
+"""Binned output sites (synth.photosites), DNG identity/levels, several captures per render."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from synth.photosites import (Digitiser, area_photosites, mean_of_photosites, parse_photosites,
+                              photosite_moments)
+from synth.sensor import SensorModel, load_profile
+
+
+@pytest.fixture(scope="module")
+def d3200():
+    model = SensorModel(load_profile("nikon-d3200"))
+    p = model.profile
+
+    def digitiser(black):
+        return Digitiser(model.gain_dn_per_e(100), p.read_noise_pre_e, model.read_noise_post_dn(),
+                         black, 2 ** p.adc_bits - 1, p.white_level_dn, p.full_well_e)
+    return model, digitiser
+
+
+def exact_mean(mu, n, d, rng, sites):
+    total = np.zeros(sites)
+    for _ in range(n):
+        e = np.minimum(rng.poisson(np.full(sites, mu)).astype(float), d.full_well_e)
+        total += d.digitise(e, np.zeros(sites), rng)
+    return total / n
+
+
+def test_area_model_counts_photosites_of_each_colour_in_the_footprint():
+    assert area_photosites(6016, 4000, 300, 200).counts == (100, 201, 100)
+    assert area_photosites(6016, 4000, 601, 400).counts == (25, 50, 25)
+    assert parse_photosites("single") == (1, 1, 1) and parse_photosites("area") == "area"
+
+
+def test_issue_case_mean_is_unbiased(d3200):
+    """5 e- per G photosite, ISO 100, 50 G photosites, a pedestal of 5 DN: mean 0.858 DN."""
+    model, digitiser = d3200
+    d = digitiser(5)
+    out = mean_of_photosites(np.full(40000, 5.0), np.zeros(40000), 50, d, np.random.default_rng(0))
+    assert out.mean() - 5 == pytest.approx(5 * model.gain_dn_per_e(100), rel=0.01)
+    # per-photosite variance (read + shot + 1/12 rounding) over 50 photosites
+    k, s = model.gain_dn_per_e(100), d.noise_dn
+    assert out.var() == pytest.approx((k * k * 5 + s * s + 1 / 12) / 50, rel=0.05)
+    assert len(np.unique(out)) > 50  # not re-quantised to two values
+
+
+@pytest.mark.parametrize("black,mu", [(0, 0.0), (0, 5.0), (0, 50.0), (0, 23205.6), (0, 23440.0),
+                                      (0, 24000.0)])
+def test_moments_match_a_per_photosite_simulation(d3200, black, mu):
+    """Clipping at 0 (black 0) and at white: the mean of n digitised photosites."""
+    _, digitiser = d3200
+    d = digitiser(black)
+    rng = np.random.default_rng(1)
+    est = mean_of_photosites(np.full(20000, mu), np.zeros(20000), 50, d, rng)
+    ref = exact_mean(mu, 50, d, rng, 20000)
+    se = np.sqrt((est.var() + ref.var()) / est.size)  # Monte Carlo error of the two means
+    assert est.mean() == pytest.approx(ref.mean(), abs=0.01 + 4 * se)
+    assert est.var() == pytest.approx(ref.var(), rel=0.08, abs=2e-3)
+    m, _ = photosite_moments(np.array([mu]), np.zeros(1), d)
+    assert m[0] == pytest.approx(ref.mean(), abs=0.01 + 4 * se)
+
+
+def test_binned_frame_is_stored_scaled_and_rawpy_reads_every_level(tmp_path):
+    import rawpy
+
+    from synth.dng import read_noise_profile, write_dng
+    from synth.sensor import CameraSettings
+
+    model = SensorModel(load_profile("nikon-d3200"))
+    sites = area_photosites(6016, 4000, 96, 64)
+    f = model.expose(np.full((64, 96, 3), 2e-4), CameraSettings(800, 0.01, 4, 35),
+                     np.random.default_rng(0), photosites_averaged=sites)
+    assert f.dn_scale == 16 and f.white_level == 4025 * 16 and f.black_level == 0
+    nprof = [1e-5, 1e-7, 2e-5, 2e-7, 1e-5, 1e-7]
+    path = write_dng(tmp_path / "x.dng", f.mosaic, black_level=f.black_level,
+                     white_level=f.white_level, iso=800, exposure_time_s=0.01, f_number=4,
+                     focal_length_mm=35, make="rawsight", model="rawsight synth nikon-d3200",
+                     unique_camera_model="NIKON CORPORATION NIKON D3200", noise_profile=nprof)
+    with rawpy.imread(str(path)) as raw:
+        assert list(raw.black_level_per_channel) == [0, 0, 0, 0]
+        assert raw.white_level == 4025 * 16
+        cw = raw.camera_white_level_per_channel
+        assert cw is None or list(cw) == [4025 * 16] * 4
+        assert np.array_equal(raw.raw_image_visible, f.mosaic)
+    assert read_noise_profile(path) == pytest.approx(nprof)
+
+
+def test_captures_per_scene_ids_splits_resume(tmp_path):
+    from test_generate import StandInRenderer, tree
+
+    from synth.generate import build_job, generate_dataset
+
+    job = build_job(width=32, height=24, spp=2, seed=5, captures_per_scene=3)
+    a = generate_dataset(job, tmp_path / "a", 4, renderer=StandInRenderer(), progress=False)
+    ids = a["manifest"]["ids"]
+    assert ids[:3] == ["000000_c0", "000000_c1", "000000_c2"] and len(ids) == 12
+    test = (tmp_path / "a" / "splits" / "test.txt").read_text().split()
+    scenes_test = {i.split("_")[0] for i in test}
+    assert all(i in test for s in scenes_test for i in ids if i.startswith(s))
+    metas = [json.loads((tmp_path / "a" / "meta" / f"{i}.json").read_text()) for i in ids[:3]]
+    assert {m["capture"]["scene_id"] for m in metas} == {"000000"}
+    assert len({(m["camera"]["iso"], m["camera"]["exposure_time_s"]) for m in metas}) > 1
+    assert len({m["camera"]["f_number"] for m in metas}) == 1
+    # resume a partly written scene: drop one capture's meta (uncommitted) and rerun
+    (tmp_path / "a" / "meta" / "000002_c1.json").unlink()
+    r = StandInRenderer()
+    b = generate_dataset(job, tmp_path / "a", 4, renderer=r, progress=False)
+    assert b["made"] == ["000002_c1"] and r.render_calls == 1
+    generate_dataset(job, tmp_path / "c", 4, renderer=StandInRenderer(), progress=False)
+    assert tree(tmp_path / "a") == tree(tmp_path / "c")
+    # K = 1 keeps the plain ids
+    one = generate_dataset(build_job(width=32, height=24, spp=2, seed=5), tmp_path / "one", 2,
+                           renderer=StandInRenderer(), progress=False)
+    assert one["manifest"]["ids"] == ["000000", "000001"]
