@@ -33,6 +33,21 @@ Per render:
    for hit / miss and ``prim_index``, the triangle, mapped to ``SceneObject.id``).
 6. Labels (:mod:`synth.labels`).
 
+Same seed, same bytes, whatever the process, kernel-cache state, thread or worker count
+(docs/rendering.md, "Same seed, same bytes"; ``tests/test_determinism.py``):
+
+- scene updates run with Dr.Jit's thread pool at one thread (:func:`jit_thread_count`):
+  Mitsuba builds Embree's BVH on that pool, and on several threads the tree (and which of
+  two triangles sharing an edge a ray hits) depends on thread scheduling;
+- every ``mi.render`` call takes a power-of-two sample count (:func:`spp_chunks`), so that
+  no pixel's samples straddle two of Dr.Jit's 16,384-lane blocks, whose atomic film sums
+  would otherwise be added in a schedule-dependent order;
+- the colour estimate and the denoiser's guides are rounded to :data:`SIGNIFICANT_BITS`
+  fraction bits (:func:`round_significand`: relative error <= 1.2e-4, ~800x below the
+  Monte Carlo noise of a raw 64-spp render) before the denoiser, or without denoising
+  before the sensor model, as a guard against any remaining ulp-level drift. Open Image
+  Denoise itself is deterministic on one kind of CPU, given the same inputs.
+
 Mitsuba is imported only when a :class:`Renderer` is made.
 """
 
@@ -43,6 +58,7 @@ import math
 import os
 import time
 from collections.abc import Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -117,6 +133,7 @@ class _Sensors:
     sensor_params: object
     id_sensor: object
     id_sensor_params: object
+    size: tuple[int, int]  # (height, width)
 
 
 @dataclass
@@ -198,6 +215,93 @@ def noise_floor(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None,
     }
 
 
+#: Significand bits kept of the images the path tracer hands on (:func:`round_significand`).
+SIGNIFICANT_BITS = 12
+
+
+def round_significand(x: np.ndarray, bits: int = SIGNIFICANT_BITS) -> np.ndarray:
+    """``x`` as float32 with only ``bits`` of the 23 fraction bits kept (round half to even).
+
+    The step is ``2**-bits`` of the value's power of two, so the relative error is at most
+    ``2**-(bits + 1)`` (1.2e-4 for 12 bits; rms ~5e-5), far below the Monte Carlo noise
+    of any render (see docs/rendering.md, "Same seed, same bytes"). A value that a
+    floating-point source moved by an ulp or two keeps its rounded value unless it sits
+    within those ulps of a rounding boundary (probability ~2**(bits - 23) per value).
+    Exact integer arithmetic on the bit pattern, so the result itself is bit-stable.
+
+    >>> round_significand(np.float32([1 + 2**-13, 1 + 3 * 2**-13, -1.7]), 12).tolist()
+    [1.0, 1.00048828125, -1.699951171875]
+    """
+    if not 0 <= bits <= 23:
+        raise ValueError(f"bits = {bits!r}; allowed: 0..23")
+    u = np.ascontiguousarray(x, dtype=np.float32).view(np.uint32)
+    drop = 23 - bits
+    if drop == 0:
+        return u.view(np.float32).copy()
+    lowest_kept = (u >> np.uint32(drop)) & np.uint32(1)
+    keep_mask = np.uint32((0xFFFFFFFF >> drop) << drop)
+    rounded = (u + np.uint32((1 << (drop - 1)) - 1) + lowest_kept) & keep_mask
+    return rounded.view(np.float32)
+
+
+#: Largest sample count of one ``mi.render`` call (a power of two, see :func:`spp_chunks`).
+MAX_CHUNK_SPP = 1024
+
+
+def spp_chunks(spp: int, seed: int) -> list[tuple[int, int]]:
+    """``spp`` samples per pixel as ``mi.render`` calls: ``[(samples, seed), ...]``.
+
+    Mitsuba lays a pixel's samples out in consecutive lanes and adds them into the film
+    with atomic scatter-adds; Dr.Jit's LLVM backend runs the lanes in blocks of 16,384 on
+    its thread pool. A pixel whose samples straddle two blocks is summed by two threads in
+    a schedule-dependent order (float addition does not associate), so its value changes
+    in the last bits from run to run. With a power-of-two count per call (at most
+    :data:`MAX_CHUNK_SPP`) no pixel straddles a block. The chunks are the binary digits of
+    ``spp``, largest first; the first keeps ``seed`` (a power-of-two ``spp`` is one
+    unchanged call), the others get seeds derived from it.
+
+    >>> [n for n, _ in spp_chunks(11, 7)], spp_chunks(11, 7)[0][1], spp_chunks(64, 7)
+    ([8, 2, 1], 7, [(64, 7)])
+    """
+    sizes = [MAX_CHUNK_SPP] * (spp // MAX_CHUNK_SPP)
+    rest = spp % MAX_CHUNK_SPP
+    sizes += [1 << b for b in reversed(range(rest.bit_length())) if rest >> b & 1]
+    extra = np.random.SeedSequence([seed, 0xC4A7]).generate_state(max(len(sizes) - 1, 1),
+                                                                   dtype=np.uint32)
+    seeds = [int(seed)] + [int(x) for x in extra[: len(sizes) - 1]]
+    return list(zip(sizes, seeds))
+
+
+@contextmanager
+def jit_thread_count(dr, threads: int):
+    """Run the block with Dr.Jit's thread pool at ``threads`` threads, then restore it.
+
+    Mitsuba builds its Embree BVH on this pool (``rtcJoinCommitScene`` from every pool
+    thread) whenever scene parameters change; on more than one thread the tree, and with
+    it which of two triangles sharing an edge a ray hits, depends on thread scheduling.
+    The renderer therefore updates scenes on one thread and renders on all.
+    """
+    old = int(dr.thread_count())
+    if old == threads:
+        yield
+        return
+    dr.set_thread_count(int(threads))
+    try:
+        yield
+    finally:
+        dr.set_thread_count(old)
+
+
+def denoiser_guides(aux: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Albedo (clipped to [0, 1]) and unit normals (0 where none) from the H x W x 6 AOV
+    sum, both rounded to :data:`SIGNIFICANT_BITS`."""
+    albedo = np.clip(aux[..., 0:3], 0.0, 1.0).astype(np.float32)
+    nrm = aux[..., 3:6]
+    nlen = np.linalg.norm(nrm, axis=-1, keepdims=True)
+    normal = np.where(nlen > 1e-6, nrm / np.maximum(nlen, 1e-6), 0.0).astype(np.float32)
+    return round_significand(albedo), round_significand(normal)
+
+
 class Renderer:
     """Mitsuba 3 renderer (see the module docstring).
 
@@ -224,8 +328,9 @@ class Renderer:
         self.measure_denoised_noise = bool(measure_denoised_noise)
         lab = dict(labels or {})
         self.label_args = {
-            "drop_below_pixels": int(lab.get("drop_below_pixels", 12)),
-            "difficult_below_pixels": int(lab.get("difficult_below_pixels", 100)),
+            "drop_below_frame_fraction": float(lab.get("drop_below_frame_fraction", 0.0002)),
+            "difficult_below_frame_fraction": float(lab.get("difficult_below_frame_fraction",
+                                                            0.001)),
             "difficult_above_occlusion": float(lab.get("difficult_above_occlusion", 0.85)),
         }
         self.keep_aovs = bool(keep_aovs)
@@ -379,7 +484,8 @@ class Renderer:
             mi = self.mi
             sensor = mi.load_dict(self._sensor_dict(width, height, pinhole=False))
             id_sensor = mi.load_dict(self._sensor_dict(width, height, pinhole=True))
-            self._sensors[key] = _Sensors(sensor, mi.traverse(sensor), id_sensor, mi.traverse(id_sensor))
+            self._sensors[key] = _Sensors(sensor, mi.traverse(sensor), id_sensor,
+                                          mi.traverse(id_sensor), (height, width))
         return self._sensors[key]
 
     def _template(self, scene, groups) -> _Template:
@@ -628,14 +734,26 @@ class Renderer:
 
     # ------------------------------------------------------------------ render
     def render(self, scene, *, width: int, height: int, spp: int, seed: int) -> RenderResult:
-        """Render ``scene`` (see the module docstring). Same inputs, same bytes."""
+        """Render ``scene`` (see the module docstring).
+
+        Same inputs, same bytes, whatever the run, the Dr.Jit kernel cache's state or
+        Dr.Jit's thread count: scene updates run on one thread (:func:`jit_thread_count`;
+        Embree's BVH build is otherwise thread-schedule dependent), every ``mi.render``
+        call takes a power-of-two sample count (:func:`spp_chunks`) and the images handed
+        to the denoiser are rounded to :data:`SIGNIFICANT_BITS` (:func:`round_significand`).
+        """
         width = _check_int("width", width, 4, MAX_SIDE_PX)
         height = _check_int("height", height, 4, MAX_SIDE_PX)
         spp = _check_int("spp", spp, 1, MAX_SPP)
         seed = _check_int("seed", seed, 0, 2**63 - 1)
         self.render_calls += 1
-        mi = self.mi
         self._activate()
+        threads = self.dr.thread_count()
+        with jit_thread_count(self.dr, 1):  # only mi.render runs on `threads` threads
+            return self._render(scene, width, height, spp, seed, threads)
+
+    def _render(self, scene, width: int, height: int, spp: int, seed: int,
+                threads: int) -> RenderResult:
         t_start = time.perf_counter()
         key = _scene_key(scene)
         t = self._template_
@@ -649,42 +767,15 @@ class Renderer:
         t_built = time.perf_counter()
 
         k, counts, blur = self.plan(scene, width, height, spp)
-        parts = len(counts[0])
-        mi_seeds = [int(s) for s in np.random.SeedSequence([seed, 0x5EED]).generate_state(
-            k * parts + k, dtype=np.uint32)]
-        t_exp = scene.camera.exposure_time_s
-        acc = [np.zeros((height, width, 3), np.float64) for _ in range(parts)]
-        aux = np.zeros((height, width, 6), np.float64)
-        aux_spp = max(1, math.ceil(AUX_SPP / k))
-        seconds_render = 0.0
-        calls = 0
-
-        def run(scene_, sensor, integrator, n, s):
-            nonlocal seconds_render, calls
-            t0 = time.perf_counter()
-            img = np.array(mi.render(scene_, sensor=sensor, integrator=integrator, spp=n, seed=s),
-                           dtype=np.float32)
-            seconds_render += time.perf_counter() - t0
-            calls += 1
-            return img
-
-        for i in range(k):
-            self._set_time(t, ((i + 0.5) / k - 0.5) * t_exp)
-            for h in range(parts):
-                acc[h] += run(t.mi_scene, sens.sensor, self._integrator, counts[i][h],
-                              mi_seeds[i * parts + h]) / k
-            if self.denoise:
-                aux += run(t.mi_scene, sens.sensor, self._aux_integrator, aux_spp,
-                           mi_seeds[k * parts + i]) / k
-        self._set_time(t, 0.0)
-        ids = run(t.id_scene, sens.id_sensor, self._id_integrator, 1, 0)
-
+        passes = self._passes(t, sens, scene, k, counts, seed, threads)
+        acc, aux, ids = passes["colour"], passes["aux"], passes["ids"]
+        parts = len(acc)
         n_parts = [sum(c[h] for c in counts) for h in range(parts)]
         radiance = sum(a * (n / sum(n_parts)) for a, n in zip(acc, n_parts)).astype(np.float32)
         bad = ~np.isfinite(radiance)
         nonfinite = int(bad.any(axis=-1).sum())
         radiance[bad] = 0.0
-        radiance = np.maximum(radiance, 0.0)
+        radiance = round_significand(np.maximum(radiance, 0.0))
         geometry = np.rint(ids[..., 0]) > 0  # a surface was hit (objects, street); not the sky
         tri = np.clip(np.rint(ids[..., 1]).astype(np.int64), 0, len(t.face_object) - 1)
         instances = np.where(geometry, t.face_object[tri], 0).astype(np.uint16)
@@ -696,61 +787,41 @@ class Renderer:
             "spp": spp,
             "raw": None,
         }
+        halves = None
         if parts == 2:
-            a = np.nan_to_num(acc[0]).astype(np.float32)
-            b = np.nan_to_num(acc[1]).astype(np.float32)
-            noise["raw"] = noise_floor(a, b, geometry, n_parts[0], n_parts[1])
+            halves = tuple(round_significand(np.nan_to_num(x).astype(np.float32)) for x in acc)
+            noise["raw"] = noise_floor(*halves, geometry, n_parts[0], n_parts[1])
 
-        seconds_denoise = 0.0
+        t0 = time.perf_counter()
         albedo = normal = None
         if self.denoise:
-            import pyoidn
-
-            t0 = time.perf_counter()
-            albedo = np.clip(aux[..., 0:3], 0.0, 1.0).astype(np.float32)
-            nrm = aux[..., 3:6]
-            nlen = np.linalg.norm(nrm, axis=-1, keepdims=True)
-            normal = np.where(nlen > 1e-6, nrm / np.maximum(nlen, 1e-6), 0.0).astype(np.float32)
-            den = pyoidn.denoise(radiance, albedo, normal, hdr=True, quality="high")
-            if parts == 2 and self.measure_denoised_noise:
-                da = pyoidn.denoise(np.maximum(a, 0.0), albedo, normal, hdr=True, quality="high")
-                db = pyoidn.denoise(np.maximum(b, 0.0), albedo, normal, hdr=True, quality="high")
-                half = noise_floor(da, db, geometry, n_parts[0], n_parts[1])
-                noise["denoised_parts"] = half
-                # The denoised parts have about spp/2 samples each; with residual noise
-                # falling as 1/sqrt(samples), the full-spp denoised image has about this
-                # noise (an estimate: a denoiser's error is not purely random).
-                if half["median_rel_error"] is not None:
-                    noise["denoised"] = {
-                        "median_rel_error": half["median_rel_error"],
-                        "p90_rel_error": half["p90_rel_error"],
-                        "estimate": "same formula on the two denoised parts",
-                    }
-            radiance = np.maximum(np.nan_to_num(den, nan=0.0, posinf=0.0), 0.0).astype(np.float32)
-            seconds_denoise = time.perf_counter() - t0
+            albedo, normal = denoiser_guides(aux)
+            radiance = self._denoise(radiance, albedo, normal, halves, geometry, n_parts, noise)
+        seconds_denoise = time.perf_counter() - t0 if self.denoise else 0.0
         t_labels = time.perf_counter()
         labels = labelmod.compute_labels(instances, scene, t.meshes, **self.label_args)
         t_end = time.perf_counter()
         stats = {
             "variant": self.variant,
             "reason": self.choice.reason,
-            "mitsuba_version": mi.__version__,
+            "mitsuba_version": self.mi.__version__,
             "spp": int(sum(n_parts)),
             "width": width, "height": height, "seed": seed,
             "radiance_unit": RADIANCE_UNIT,
             "max_depth": self.max_depth,
             "subframes": k,
             "blur_px": round(blur, 3),
-            "mitsuba_render_calls": calls,
+            "mitsuba_render_calls": passes["calls"],
             "reused_scene": bool(reused),
             "triangles": int(t.triangles),
             "denoised": self.denoise,
             "denoiser": ("Intel Open Image Denoise (pyoidn) RT filter, hdr, albedo + normal "
-                         f"guides ({aux_spp * k} spp)") if self.denoise else None,
+                         f"guides ({passes['aux_spp'] * k} spp)") if self.denoise else None,
+            "significant_bits": SIGNIFICANT_BITS,
             "noise_floor": noise,
             "nonfinite_pixels": nonfinite,
             "seconds_build": round(t_built - t_start, 4),
-            "seconds_render": round(seconds_render, 4),
+            "seconds_render": round(passes["seconds"], 4),
             "seconds_denoise": round(seconds_denoise, 4),
             "seconds_labels": round(t_end - t_labels, 4),
             "seconds_total": round(t_end - t_start, 4),
@@ -761,6 +832,74 @@ class Renderer:
         return RenderResult(radiance=radiance, instances=instances, labels=labels, stats=stats,
                             albedo=albedo if self.keep_aovs else None,
                             normal=normal if self.keep_aovs else None)
+
+    def _passes(self, t: _Template, sens: _Sensors, scene, k: int, counts: list, seed: int,
+                threads: int) -> dict:
+        """The ``mi.render`` calls of one render (each on ``threads`` Dr.Jit threads).
+
+        Returns ``colour`` (one float64 H x W x 3 sum per part, over the ``k`` sub-frames),
+        ``aux`` (albedo + normal, H x W x 6), ``ids`` (the id pass), ``calls``, ``aux_spp``
+        and ``seconds`` (inside ``mi.render``).
+        """
+        mi = self.mi
+        parts = len(counts[0])
+        mi_seeds = [int(s) for s in np.random.SeedSequence([seed, 0x5EED]).generate_state(
+            k * parts + k, dtype=np.uint32)]
+        t_exp = scene.camera.exposure_time_s
+        height, width = sens.size
+        acc = [np.zeros((height, width, 3), np.float64) for _ in range(parts)]
+        aux = np.zeros((height, width, 6), np.float64)
+        out = {"colour": acc, "aux": aux, "calls": 0, "seconds": 0.0,
+               "aux_spp": max(1, math.ceil(AUX_SPP / k))}
+
+        def run(scene_, sensor, integrator, n, s):
+            """The mean of ``n`` samples per pixel (float64), in power-of-two chunks."""
+            img = 0.0
+            for chunk, chunk_seed in spp_chunks(n, s):
+                t0 = time.perf_counter()
+                with jit_thread_count(self.dr, threads):
+                    part = np.array(mi.render(scene_, sensor=sensor, integrator=integrator,
+                                              spp=chunk, seed=chunk_seed), dtype=np.float32)
+                out["seconds"] += time.perf_counter() - t0
+                out["calls"] += 1
+                img = img + part.astype(np.float64) * (chunk / n)
+            return img
+
+        for i in range(k):
+            self._set_time(t, ((i + 0.5) / k - 0.5) * t_exp)
+            for h in range(parts):
+                acc[h] += run(t.mi_scene, sens.sensor, self._integrator, counts[i][h],
+                              mi_seeds[i * parts + h]) / k
+            if self.denoise:
+                aux += run(t.mi_scene, sens.sensor, self._aux_integrator, out["aux_spp"],
+                           mi_seeds[k * parts + i]) / k
+        self._set_time(t, 0.0)
+        out["ids"] = run(t.id_scene, sens.id_sensor, self._id_integrator, 1, 0)
+        return out
+
+    def _denoise(self, radiance: np.ndarray, albedo: np.ndarray, normal: np.ndarray,
+                 halves: tuple | None, geometry: np.ndarray, n_parts: list,
+                 noise: dict) -> np.ndarray:
+        """The denoised radiance; with ``measure_denoised_noise`` (and two parts) also
+        records the denoised noise floor in ``noise``."""
+        import pyoidn
+
+        den = pyoidn.denoise(radiance, albedo, normal, hdr=True, quality="high")
+        if halves is not None and self.measure_denoised_noise:
+            da, db = (pyoidn.denoise(np.maximum(x, 0.0), albedo, normal, hdr=True,
+                                     quality="high") for x in halves)
+            half = noise_floor(da, db, geometry, n_parts[0], n_parts[1])
+            noise["denoised_parts"] = half
+            # The denoised parts have about spp/2 samples each; with residual noise
+            # falling as 1/sqrt(samples), the full-spp denoised image has about this
+            # noise (an estimate: a denoiser's error is not purely random).
+            if half["median_rel_error"] is not None:
+                noise["denoised"] = {
+                    "median_rel_error": half["median_rel_error"],
+                    "p90_rel_error": half["p90_rel_error"],
+                    "estimate": "same formula on the two denoised parts",
+                }
+        return np.maximum(np.nan_to_num(den, nan=0.0, posinf=0.0), 0.0).astype(np.float32)
 
 
 # --------------------------------------------------------------------------- writing
