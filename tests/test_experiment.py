@@ -183,6 +183,40 @@ def test_table1_resume_keeps_finished_runs_and_redoes_lost_ones(table1_dir, data
     assert (table1_dir / "table1.csv").is_file()
 
 
+def test_two_processes_share_an_experiment_and_skip_a_run_being_worked_on(tmp_path, data):
+    """A run whose lock another process holds is passed over (and retried at the end); once
+    the lock is free, a rerun trains it, so two `table1` commands can share the CPU."""
+    import subprocess
+    import sys
+
+    from detector.experiment.runner import Runtime, prepare_experiment_folder
+    from detector.experiment.table1 import make_config, run_table1
+
+    out = tmp_path / "shared"
+    cfg = make_config([f"{data}#train"], [f"{data}#test"], preset="smoke", seeds=2,
+                      kinds=["raw"])
+    prepare_experiment_folder(out, cfg.to_dict())
+    lock = out / "runs" / ".raw-seed1.lock"
+    lock.parent.mkdir(parents=True)
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from filelock import FileLock; "
+         f"l = FileLock({str(lock)!r}); l.acquire(); print('held', flush=True); "
+         "sys.stdin.read()"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        result = run_table1(cfg, out, Runtime(progress=False))
+        status = {o.plan.name: o.status for o in result.outcomes}
+        assert status == {"raw-seed0": "done", "raw-seed1": "skipped"}
+        assert not (out / "runs" / "raw-seed1" / "last.pt").exists()
+        assert result.summary["kinds"]["raw"]["seeds"] == [0]
+    finally:
+        holder.stdin.close()
+        holder.wait(timeout=30)
+    result = run_table1(cfg, out, Runtime(progress=False))
+    assert {o.status for o in result.outcomes} == {"done"}
+    assert result.summary["kinds"]["raw"]["seeds"] == [0, 1]
+
+
 def test_from_reruns_exactly_and_a_killed_run_continues(tmp_path, data, monkeypatch):
     import torch
 

@@ -409,50 +409,86 @@ def evaluate_checkpoint(checkpoint: Path, data: Sequence[str], eval_dir: Path, *
                           workers=runtime.workers, progress=runtime.progress, extra=info)
 
 
+def run_lock(plan: RunPlan):
+    """The lock a process holds while it trains or evaluates ``plan`` (a file beside the run
+    folder), so that several processes can work through one experiment side by side."""
+    from filelock import FileLock
+
+    plan.dir.parent.mkdir(parents=True, exist_ok=True)
+    return FileLock(str(plan.dir.parent / f".{plan.name}.lock"), timeout=0)
+
+
+def _run_plan(plan: RunPlan, runtime: Runtime, head: str) -> RunOutcome:
+    """Train (or keep) and evaluate one plan; a non-finite loss is a failed outcome."""
+    from ..engine.train import NonFiniteLossError
+
+    try:
+        kept = read_run_status(plan.dir)
+        if kept is None:
+            state = "continuing from last.pt" if (plan.dir / "last.pt").exists() else "training"
+            say(f"{head}: {state} ({plan.train.epochs} epoch"
+                f"{'s' if plan.train.epochs != 1 else ''} on "
+                f"{', '.join(plan.train.data)})", runtime.progress)
+        run, trained = ensure_trained(plan, runtime)
+        ckpt = plan.dir / run.get("checkpoint", "last.pt")
+        metrics = evaluate_checkpoint(ckpt, plan.test, plan.eval_dir, runtime=runtime,
+                                      batch=plan.eval_batch, fill_policy=plan.train.fill_policy,
+                                      extra={"experiment_run": plan.name, **plan.info})
+        o = metrics["overall"]
+        say(f"{head}: {'trained, ' if trained else 'kept, '}mAP@0.5 {_f(o['map_50'])}, "
+            f"mAP@0.75 {_f(o['map_75'])}, mAP@[.5:.95] {_f(o['map'])} on "
+            f"{', '.join(plan.test)}", runtime.progress)
+        return RunOutcome(plan, "done", metrics=metrics, run=run, trained_now=trained)
+    except NonFiniteLossError as exc:
+        say(f"{head}: FAILED: {exc}", runtime.progress)
+        return RunOutcome(plan, "failed", error=str(exc))
+
+
+def _try_plan(plan: RunPlan, runtime: Runtime, head: str) -> RunOutcome | None:
+    """``_run_plan`` under the plan's lock; ``None`` when another process holds it."""
+    from filelock import Timeout
+
+    lock = run_lock(plan)
+    try:
+        lock.acquire()
+    except Timeout:
+        return None
+    try:
+        return _run_plan(plan, runtime, head)
+    finally:
+        lock.release()
+
+
 def execute(plans: Sequence[RunPlan], runtime: Runtime, *, title: str) -> list[RunOutcome]:
     """Train and evaluate every plan in order, keeping what is finished.
 
     A run whose loss turns non-finite is reported and the others go on (its ``last.pt`` of
-    the last good epoch stays; rerunning retries it).
+    the last good epoch stays; rerunning retries it). A run another process is working on
+    (its lock is held) is passed over and looked at again at the end, so two processes
+    started on one experiment share its runs; the one that finishes last has them all.
     """
-    from ..engine.train import NonFiniteLossError
-
-    outcomes: list[RunOutcome] = []
-    by_name: dict[str, RunOutcome] = {}
+    outcomes: dict[str, RunOutcome] = {}
+    busy: list[tuple[RunPlan, str]] = []
     n = len(plans)
     for k, plan in enumerate(plans, 1):
         head = f"[{title} {k}/{n}] {plan.name}"
-        if plan.after is not None and by_name.get(plan.after) is not None \
-                and by_name[plan.after].status != "done":
+        if plan.after is not None and plan.after in outcomes \
+                and outcomes[plan.after].status != "done":
             out = RunOutcome(plan, "skipped", error=f"needs {plan.after}, which did not finish")
             say(f"{head}: skipped ({out.error})", runtime.progress)
-            outcomes.append(out)
-            by_name[plan.name] = out
+            outcomes[plan.name] = out
             continue
-        try:
-            kept = read_run_status(plan.dir)
-            if kept is None:
-                state = "continuing from last.pt" if (plan.dir / "last.pt").exists() else "training"
-                say(f"{head}: {state} ({plan.train.epochs} epoch"
-                    f"{'s' if plan.train.epochs != 1 else ''} on "
-                    f"{', '.join(plan.train.data)})", runtime.progress)
-            run, trained = ensure_trained(plan, runtime)
-            ckpt = plan.dir / run.get("checkpoint", "last.pt")
-            metrics = evaluate_checkpoint(ckpt, plan.test, plan.eval_dir, runtime=runtime,
-                                          batch=plan.eval_batch,
-                                          fill_policy=plan.train.fill_policy,
-                                          extra={"experiment_run": plan.name, **plan.info})
-            o = metrics["overall"]
-            say(f"{head}: {'trained, ' if trained else 'kept, '}mAP@0.5 {_f(o['map_50'])}, "
-                f"mAP@0.75 {_f(o['map_75'])}, mAP@[.5:.95] {_f(o['map'])} on "
-                f"{', '.join(plan.test)}", runtime.progress)
-            out = RunOutcome(plan, "done", metrics=metrics, run=run, trained_now=trained)
-        except NonFiniteLossError as exc:
-            say(f"{head}: FAILED: {exc}", runtime.progress)
-            out = RunOutcome(plan, "failed", error=str(exc))
-        outcomes.append(out)
-        by_name[plan.name] = out
-    return outcomes
+        out = _try_plan(plan, runtime, head)
+        if out is None:
+            say(f"{head}: another process is on it; looking again at the end", runtime.progress)
+            busy.append((plan, head))
+            out = RunOutcome(plan, "skipped", error="another process was working on it")
+        outcomes[plan.name] = out
+    for plan, head in busy:
+        again = _try_plan(plan, runtime, head)
+        if again is not None:
+            outcomes[plan.name] = again
+    return [outcomes[p.name] for p in plans]
 
 
 def _f(v) -> str:
