@@ -103,6 +103,15 @@ def test_resume_reaches_the_same_weights_as_an_uninterrupted_run(tiny_data, tmp_
               given={"lr", "epochs"})
 
 
+def test_validation_during_training_does_not_change_the_weights(tiny_data, tmp_path):
+    plain = train(_tiny_cfg(tiny_data, tmp_path / "plain", epochs=2))
+    checked = train(_tiny_cfg(tiny_data, tmp_path / "val", epochs=2, val=[str(tiny_data)]))
+    assert checked.history[0]["val_map_50"] is not None
+    a = load_checkpoint(plain.last_checkpoint)["state_dict"]
+    b = load_checkpoint(checked.last_checkpoint)["state_dict"]
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
 def test_train_command_writes_a_complete_run_folder(tiny_data, tmp_path, capsys):
     out = tmp_path / "run"
     args = ["train", "--data", f"{tiny_data}#train", "--val", f"{tiny_data}#test",

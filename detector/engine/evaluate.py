@@ -324,14 +324,17 @@ def run_inference(model, dataset, *, device=None, batch_size: int = 4, workers: 
     Returns ``(ground_truth, detections, cameras)`` in the input format of
     :func:`evaluate_detections` (numpy arrays, boxes in the model's input pixels).
     """
+    import torch
     from torch.utils.data import DataLoader
     from tqdm import tqdm
 
     from ..data.dataset import collate
 
     device = device or next(model.parameters()).device
+    # its own generator: a DataLoader without one draws its base seed from torch's global
+    # RNG, so validating during training would change the training run's later samples
     loader = DataLoader(dataset, batch_size=batch_size, shuffle=False, num_workers=workers,
-                        collate_fn=collate)
+                        collate_fn=collate, generator=torch.Generator().manual_seed(0))
     gts, dets, cams = [], [], []
     for images, targets, cameras in tqdm(loader, desc=desc, disable=not progress, leave=False):
         out = model.detect([im.to(device) for im in images], cameras.to(device))
