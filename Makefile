@@ -41,9 +41,9 @@ llvm: $(STAMP)
 # train a CPU-sized raw-cam detector for a few epochs, evaluate it, draw its detections.
 # Resumable: a second run reuses the dataset and the trained run.
 DEMO_RUN ?= runs/demo
-DEMO_GEN ?= --n 16 --width 300 --height 200 --spp 16 --seed 0
-DEMO_TRAIN ?= --model raw-cam --backbone resnet18 --epochs 4 --batch 4 \
-	--box-batch-size 64 --box-head-width 256 --seed 0 --device auto
+DEMO_GEN ?= --n 16 --captures-per-scene 2 --width 300 --height 200 --spp 16 --seed 0
+DEMO_TRAIN ?= --model raw-cam --preset cpu-small --epochs 4 --warmup-iters 8 --seed 0 \
+	--device auto
 
 demo: setup
 	$(VENV)/bin/synth doctor

@@ -237,3 +237,29 @@ def test_channel_gate_gradients_match_autograd():
     shift = torch.randn(2, 3, generator=g, dtype=torch.float64, requires_grad=True)
     assert torch.autograd.gradcheck(lambda a, b, c: channel_gate(a, b, c), (f, scale, shift))
     torch.testing.assert_close(channel_gate(f, scale), f * scale[:, :, None, None])
+
+
+def test_sqrt_input_transform_is_applied_inside_the_model():
+    """A raw model with input_transform='sqrt' sees sign(x) sqrt(|x|): the same output as a
+    linear model fed the transformed image, and rgb models refuse it."""
+    import torch
+
+    from detector.model import ModelConfig, build_model
+
+    kw = dict(backbone="resnet18", representation="packed", fpn_channels=32, box_head_width=32,
+              box_score_thresh=0.0)
+    torch.manual_seed(0)
+    lin = build_model("raw", **kw).eval()
+    torch.manual_seed(0)
+    sq = build_model("raw", input_transform="sqrt", **kw).eval()
+    x = torch.rand(4, 64, 64) ** 2
+    out_lin = lin.detect([x.sqrt()])[0]
+    out_sq = sq.detect([x])[0]
+    assert len(out_sq["scores"]) > 0
+    assert torch.equal(out_lin["boxes"], out_sq["boxes"])
+    assert torch.equal(out_lin["scores"], out_sq["scores"])
+    plain = lin.detect([x])[0]
+    assert len(plain["scores"]) != len(out_sq["scores"]) or \
+        not torch.equal(plain["scores"], out_sq["scores"])
+    with pytest.raises(ValueError, match="input_transform"):
+        ModelConfig(kind="rgb", input_transform="sqrt")

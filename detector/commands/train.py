@@ -17,6 +17,7 @@ MODEL_OPTION_ARGS = {
     "trainable_layers": "trainable_layers",
     "stem": "stem",
     "fpn_channels": "fpn_channels",
+    "input_transform": "input_transform",
     "anchor_sizes": "anchor_sizes",
 }
 
@@ -104,6 +105,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--camera-lr-factor", type=float, default=None, metavar="F",
                    help="raw-cam: the camera branch's lr as a multiple of --lr (default 10; "
                         "its gate gets no weight decay)")
+    p.add_argument("--input-transform", choices=("linear", "sqrt"), default=None,
+                   help="raw kinds: pointwise transform of the normalised raw value before "
+                        "the network (default linear; sqrt: variance-stabilising)")
     p.add_argument("--fpn-channels", type=_positive_int, default=None,
                    help="width of the FPN levels and RPN head (default 256; 128 is a CPU-scale "
                         "choice)")

@@ -321,14 +321,18 @@ def fit_anchors(cfg: "TrainConfig", train_ds, model_kwargs: dict) -> dict:
     return record
 
 
-def fit_image_stats(dataset, max_images: int = 32) -> tuple[list[float], list[float]]:
-    """Per-channel mean and std of up to ``max_images`` evenly spaced training images."""
+def fit_image_stats(dataset, max_images: int = 32, transform: str = "linear"
+                    ) -> tuple[list[float], list[float]]:
+    """Per-channel mean and std of up to ``max_images`` evenly spaced training images, after
+    the model's ``input_transform``."""
+    from ..model.input_transform import apply_input_transform
+
     n = len(dataset)
     idx = sorted({int(round(v)) for v in np.linspace(0, n - 1, min(n, max_images))})
     sums = sq = None
     count = 0
     for i in idx:
-        img = dataset[i][0].double()
+        img = apply_input_transform(dataset[i][0], transform).double()
         c = img.shape[0]
         flat = img.reshape(c, -1)
         s, q = flat.sum(1), (flat * flat).sum(1)
@@ -477,7 +481,8 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
         stats = CameraStats.fit(train_ds.camera_vectors())
         kw = _model_kwargs(cfg)
         if cfg.model != "rgb" and cfg.fit_image_stats and "image_mean" not in kw:
-            kw["image_mean"], kw["image_std"] = fit_image_stats(train_ds)
+            kw["image_mean"], kw["image_std"] = fit_image_stats(
+                train_ds, transform=kw.get("input_transform", "linear"))
         if kw.get("anchor_sizes") is None:
             anchor_record = fit_anchors(cfg, train_ds, kw)
             kw["anchor_sizes"] = anchor_record["sizes"]

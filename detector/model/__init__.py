@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any, Literal, Mapping
 
 from ..data.camera import CameraStats
+from .input_transform import INPUT_TRANSFORMS
 
 ModelKind = Literal["rgb", "raw", "raw-cam"]
 MODEL_KINDS = ("rgb", "raw", "raw-cam")
@@ -65,6 +66,7 @@ class ModelConfig:
                                               # with pretrained weights)
     trainable_layers: int | None = None       # None = all (random init) / 3 (given weights)
     stem: str = "direct"                      # direct | replicate (1-channel mosaic copied to 3)
+    input_transform: str = "linear"           # raw kinds: linear | sqrt (see .detector)
     pretrained_backbone: bool = False         # set by build_model when weights were loaded
     image_mean: tuple[float, ...] | None = None
     image_std: tuple[float, ...] | None = None
@@ -109,6 +111,12 @@ class ModelConfig:
             set_("norm", "frozen" if self.pretrained_backbone else "group")
         if self.norm not in ("batch", "frozen", "group"):
             raise ValueError(f"norm must be batch, frozen or group, got {self.norm!r}")
+        if self.input_transform not in INPUT_TRANSFORMS:
+            raise ValueError(f"input_transform must be one of {INPUT_TRANSFORMS}, got "
+                             f"{self.input_transform!r}")
+        if self.kind == "rgb" and self.input_transform != "linear":
+            raise ValueError("input_transform applies to raw input; rgb renditions are "
+                             "already gamma-encoded")
         if self.stem not in ("direct", "replicate"):
             raise ValueError(f"stem must be 'direct' or 'replicate', got {self.stem!r}")
         if self.stem == "replicate" and self.representation != "mosaic":

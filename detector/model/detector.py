@@ -8,7 +8,8 @@ torchvision expects (and are absent at inference).
 
 Inputs:
     images: list of ``C x H x W`` float tensors in [0, 1] (C = 3 rgb, 1 mosaic, 4 packed);
-        sizes may differ within a batch.
+        sizes may differ within a batch. Raw models apply their ``input_transform``
+        (:mod:`.input_transform`) first, then torchvision's normalisation.
     cameras: ``B x 4`` PHYSICAL settings (``iso``, ``exposure_time_s``, ``f_number``,
         ``focal_length_mm``), one row per image; needed by ``raw-cam``, ignored by the others.
     targets: list of ``{"boxes": N x 4 float (x1, y1, x2, y2 in the image's pixels),
@@ -32,6 +33,7 @@ import torch
 from torch import Tensor, nn
 
 from ..data.camera import CameraStats
+from .input_transform import apply_input_transform
 
 _INPUT_NAMES = {3: "3-channel RGB", 1: "1-channel raw mosaic", 4: "4-channel packed raw"}
 
@@ -112,6 +114,9 @@ class Detector(nn.Module):
                 targets: list[dict[str, Tensor]] | None = None):
         """torchvision's contract: losses dict when training, detections list otherwise."""
         cams = self._check(images, cameras)
+        transform = self.config.get("input_transform", "linear")
+        if transform != "linear":
+            images = [apply_input_transform(im, transform) for im in images]
         with self.frcnn.backbone.conditioned(cams if self.uses_camera else None):
             return self.frcnn(list(images), targets)
 
