@@ -54,29 +54,10 @@ sys.path.insert(0, str(ROOT))
 #: 0001d6291804c66d63078fa3bc248fa827c48e9e, licence GPL-3.0 (darktable's data files).
 #: ISO -> (a [R, G, B], b [R, G, B]); x = (v - black) / (white - black). ISO 12800 (Hi 1,
 #: a boost setting) is in the file too and left out here.
-DARKTABLE_D3200 = {
-    100: ([4.14741804910369e-06, 3.06801429595815e-06, 7.16685842156854e-06],
-          [9.88600870785514e-09, 4.71724497457251e-09, 1.0371664616345e-08]),
-    200: ([8.06327754540964e-06, 5.68641787236454e-06, 1.32423173817937e-05],
-          [2.05144050932473e-08, 1.24633564116069e-08, 2.35790086974405e-08]),
-    400: ([1.59005040006756e-05, 1.10346481799759e-05, 2.51060426673701e-05],
-          [4.07775540757222e-08, 1.99318139860741e-08, 5.3552238014189e-08]),
-    800: ([3.21999412194699e-05, 2.26248753609092e-05, 4.99540798331043e-05],
-          [1.03981414507899e-07, 6.20310042960127e-08, 1.30722221782634e-07]),
-    1600: ([6.18812668390223e-05, 4.46755102461591e-05, 9.84245644086234e-05],
-           [2.0324268489491e-07, 1.45325313012159e-07, 2.97479867002672e-07]),
-    3200: ([0.000127486321360696, 9.12320197251667e-05, 0.000197303840997251],
-           [4.49112580494137e-07, 3.45334581567514e-07, 6.17931072355593e-07]),
-    6400: ([0.000255456555879409, 0.000177903768916944, 0.000391868567368787],
-           [1.04220966968983e-06, 8.86080850920979e-07, 1.36426424236031e-06]),
-}
-DARKTABLE_SOURCE = {
-    "repo": "darktable-org/darktable",
-    "commit": "0001d6291804c66d63078fa3bc248fa827c48e9e",
-    "path": "data/noiseprofiles.json",
-    "entry": "maker Nikon, model D3200, comment 'nikon d3200 by Aurelien Deharbe'",
-    "licence": "GPL-3.0 (darktable)",
-}
+DARKTABLE_D3200 = {int(iso): (v["a_rgb"], v["b_rgb"]) for iso, v in json.loads(
+    (ROOT / "scenes/sensors/reference/darktable-nikon-d3200-noise.json").read_text())["iso"].items()}
+DARKTABLE_SOURCE = json.loads(
+    (ROOT / "scenes/sensors/reference/darktable-nikon-d3200-noise.json").read_text())["source"]
 #: darktable's fit ranges (tools/noise/darktable-gen-noiseprofile: gnuplot xrange per channel).
 FIT_XMAX = (0.35, 0.8, 0.5)
 N_BINS = 300

@@ -1,6 +1,6 @@
 """The D3200 model's noise against real D3200 measurements (darktable's noise profile).
 
-Source of the coefficients below: darktable ``data/noiseprofiles.json``, repository
+Source of the coefficients (scenes/sensors/reference/darktable-nikon-d3200-noise.json): darktable ``data/noiseprofiles.json``, repository
 darktable-org/darktable, commit 0001d6291804c66d63078fa3bc248fa827c48e9e, maker "Nikon",
 model "D3200" (comment "nikon d3200 by Aurelien Deharbe"); darktable is GPL-3.0 and so are
 its data files. ``variance = a x + b`` with ``x = (v - black) / (white - black)``.
@@ -30,6 +30,7 @@ Tolerances, from the data:
 from __future__ import annotations
 
 import importlib.util
+import json
 import math
 from pathlib import Path
 
@@ -38,23 +39,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# ISO -> (a [R, G, B], b [R, G, B]), copied from darktable (see the module docstring).
-DARKTABLE_D3200 = {
-    100: ([4.14741804910369e-06, 3.06801429595815e-06, 7.16685842156854e-06],
-          [9.88600870785514e-09, 4.71724497457251e-09, 1.0371664616345e-08]),
-    200: ([8.06327754540964e-06, 5.68641787236454e-06, 1.32423173817937e-05],
-          [2.05144050932473e-08, 1.24633564116069e-08, 2.35790086974405e-08]),
-    400: ([1.59005040006756e-05, 1.10346481799759e-05, 2.51060426673701e-05],
-          [4.07775540757222e-08, 1.99318139860741e-08, 5.3552238014189e-08]),
-    800: ([3.21999412194699e-05, 2.26248753609092e-05, 4.99540798331043e-05],
-          [1.03981414507899e-07, 6.20310042960127e-08, 1.30722221782634e-07]),
-    1600: ([6.18812668390223e-05, 4.46755102461591e-05, 9.84245644086234e-05],
-           [2.0324268489491e-07, 1.45325313012159e-07, 2.97479867002672e-07]),
-    3200: ([0.000127486321360696, 9.12320197251667e-05, 0.000197303840997251],
-           [4.49112580494137e-07, 3.45334581567514e-07, 6.17931072355593e-07]),
-    6400: ([0.000255456555879409, 0.000177903768916944, 0.000391868567368787],
-           [1.04220966968983e-06, 8.86080850920979e-07, 1.36426424236031e-06]),
-}
+# ISO -> (a [R, G, B], b [R, G, B]), darktable's entry as copied into the repository's
+# reference data file (source and licence inside it; see the module docstring).
+DARKTABLE_D3200 = {int(iso): (v["a_rgb"], v["b_rgb"]) for iso, v in json.loads(
+    (ROOT / "scenes/sensors/reference/darktable-nikon-d3200-noise.json").read_text())["iso"].items()}
 G = 1
 S_FACTOR = 1.3
 O_FACTOR = 2.0
@@ -84,11 +72,6 @@ def _profiles(setup, iso):
     bench, model, _ = setup
     single, binned = bench.model_profiles(model, iso, 300, 200, np.random.default_rng(2))
     return single, binned
-
-
-def test_coefficients_match_the_benchmark_copy(setup):
-    bench, _, _ = setup
-    assert bench.DARKTABLE_D3200 == DARKTABLE_D3200
 
 
 def test_transfer_factor_of_darktables_measurement(setup):

@@ -47,10 +47,9 @@ def test_raw_cam_overfits_eight_generated_images(tmp_path):
     assert (SYNTH8 / "manifest.json").is_file(), "the generator fixture is missing"
     assert json.loads((SYNTH8 / "manifest.json").read_text())["source"] == "synth"
     cfg = TrainConfig(data=[str(SYNTH8)], val=[str(SYNTH8)], out=str(tmp_path / "run"),
-                      model="raw-cam", representation="packed", backbone="resnet18",
-                      epochs=100, lr=0.01, warmup_iters=10, lr_steps=[1000], grad_clip=5.0,
-                      augment="none", val_every=5, train_difficult=True,
-                      model_options={**SMALL, "norm": "group", "fpn_channels": 128},
+                      model="raw-cam", backbone="resnet18", epochs=100, lr=0.01,
+                      warmup_iters=10, lr_steps=[1000], grad_clip=5.0, augment="none",
+                      val_every=5, model_options={**SMALL, "norm": "group", "fpn_channels": 128},
                       progress=False)
     result = train(cfg, hooks=StopAt(0.9))
     assert result.epochs_done < 100, f"no mAP@0.5 >= 0.9 in 100 epochs: {result.history[-1]}"
@@ -58,7 +57,7 @@ def test_raw_cam_overfits_eight_generated_images(tmp_path):
     model = model_from_checkpoint(result.last_checkpoint)
     from detector.data.dataset import RawDetectionDataset
 
-    metrics = evaluate_model(model, RawDetectionDataset(SYNTH8, representation="packed"))
+    metrics = evaluate_model(model, RawDetectionDataset(SYNTH8))
     assert metrics["overall"]["objects"] >= 10
     assert metrics["overall"]["map_50"] >= 0.9, metrics["overall"]
     assert metrics["overall"]["map_50"] == pytest.approx(result.history[-1]["val_map_50"])

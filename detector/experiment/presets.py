@@ -13,26 +13,16 @@ holds fixed across its runs (epochs, batch, lr, schedule, backbone, model knobs,
 The experiment records the resolved recipe in ``experiment.yaml``; ``--from DIR`` uses that
 record, not this file, so a later change of a preset never changes an old experiment.
 
-``cpu-small`` sizing, measured on the development machine (2 CPU cores shared with 2-3
-other jobs, load average 5-7; torch 2.14; ``benchmarks/bench_experiment.py --threads 1``
-on 200 x 300 frames, ResNet-18 + FPN, 64 RoIs per image, 256-wide box head, batch 4):
-
-========= ==================================== ======================================
-kind      training, CPU seconds per image      evaluation, CPU seconds per image
-          (one thread; wall 1.17-1.21 s here)  (300 proposals)
-========= ==================================== ======================================
-rgb       0.583                                0.261
-raw       0.578                                0.240
-raw-cam   0.579                                0.240
-========= ==================================== ======================================
-
-With two threads on idle cores that is about 0.36 s per training image (the team brief's
-measurement of this configuration; 0.58 / 0.36 = a 1.6x two-thread speed-up). With two
-threads on a loaded CPU the same step took 1.8-2.4 s of wall time per image (the threads'
-spin-waiting): use ``--threads 1`` there. Table I with this preset: 3 kinds x 3 seeds x
-(400 images x :data:`CPU_SMALL_EPOCHS` epochs x 0.36 s + 100 test images x ~0.15 s + ~20 s
-of set-up and checkpoints) = about 1.9 h on an idle 2-core machine; about 3 h with one
-thread on a free core.
+``cpu-small`` sizing, measured on the development machine (2 CPU cores, two training runs
+side by side with ``--threads 1`` each, 2026-12-16; ``results/learning-curve/``): on the
+benchmark's 640 training images (300 x 200, packed to 4 x 100 x 150; rgb resized to
+100 x 150) a step of 4 images takes about 1.30 s of wall time (0.33 s per image), one
+epoch 160 steps, about 3.7 min; evaluating the 160 test images takes about 31 s. The
+learning curves of raw and rgb were still rising at 12 epochs (1920 steps, 41 min), the
+budget of about 40 minutes per model that sets :data:`CPU_SMALL_EPOCHS`. Table I with this
+preset: 9 runs x (12 x 3.7 min + 0.5 min) = about 7.5 h of one core, 3.8 h with two
+``detector experiment table1 ... --threads 1`` processes sharing the experiment.
+``benchmarks/bench_model.py --only step-cost`` measures a step against the backbone's.
 
 >>> get_preset("cpu-small").recipe["backbone"]
 'resnet18'
@@ -59,7 +49,7 @@ RUNTIME_FIELDS = ("workers", "device", "progress")
 #: Recipe keys that are not TrainConfig fields.
 RECIPE_EXTRA_KEYS = ("raw_representation", "rgb_model_options", "eval_batch")
 
-CPU_SMALL_EPOCHS = 5
+CPU_SMALL_EPOCHS = 12
 
 
 @dataclass(frozen=True)
