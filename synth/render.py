@@ -55,19 +55,20 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 from collections.abc import Mapping
-from contextlib import contextmanager
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from . import assets
 from . import labels as labelmod
 from . import sky as skymod
+from .determinism import (MAX_CHUNK_SPP, SIGNIFICANT_BITS, denoiser_guides,  # noqa: F401
+                          jit_thread_count, round_significand, spp_chunks)
 from .errors import InputError
+from .render_io import (CLASS_COLOURS, draw_boxes, read_exr, tonemap_preview,  # noqa: F401
+                        write_exr, write_render)
 from .scene import MATERIAL_KINDS
 from .units import K_LUMINANCE, RADIANCE_UNIT, luminance_cd_m2
 
@@ -77,7 +78,6 @@ SKY_TEXELS = (128, 256)  # (height, width) of the sky map
 NEAR_EMITTER_M = 40.0  # emitters closer than this to the camera are sampled more often
 AUX_SPP = 8  # samples per pixel of the albedo / normal pass (denoiser guides)
 TINY_WEIGHT = 1e-9
-CLASS_COLOURS = {"car": (255, 80, 60), "person": (60, 230, 90), "bicycle": (70, 160, 255)}
 # Shading slots: one mesh per (material kind, moving); emissive parts go to emitter slots
 # (constant-radiance area lights; a per-vertex radiance texture would cost ~0.4 s of host
 # reads per mi.render call on Mitsuba 3.9.1), grouped by emission value and distance.
@@ -213,93 +213,6 @@ def noise_floor(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None,
         "p90_rel_error": round(float(np.percentile(rel, 90)), 6),
         "pixels": int(ok.sum()),
     }
-
-
-#: Significand bits kept of the images the path tracer hands on (:func:`round_significand`).
-SIGNIFICANT_BITS = 12
-
-
-def round_significand(x: np.ndarray, bits: int = SIGNIFICANT_BITS) -> np.ndarray:
-    """``x`` as float32 with only ``bits`` of the 23 fraction bits kept (round half to even).
-
-    The step is ``2**-bits`` of the value's power of two, so the relative error is at most
-    ``2**-(bits + 1)`` (1.2e-4 for 12 bits; rms ~5e-5), far below the Monte Carlo noise
-    of any render (see docs/rendering.md, "Same seed, same bytes"). A value that a
-    floating-point source moved by an ulp or two keeps its rounded value unless it sits
-    within those ulps of a rounding boundary (probability ~2**(bits - 23) per value).
-    Exact integer arithmetic on the bit pattern, so the result itself is bit-stable.
-
-    >>> round_significand(np.float32([1 + 2**-13, 1 + 3 * 2**-13, -1.7]), 12).tolist()
-    [1.0, 1.00048828125, -1.699951171875]
-    """
-    if not 0 <= bits <= 23:
-        raise ValueError(f"bits = {bits!r}; allowed: 0..23")
-    u = np.ascontiguousarray(x, dtype=np.float32).view(np.uint32)
-    drop = 23 - bits
-    if drop == 0:
-        return u.view(np.float32).copy()
-    lowest_kept = (u >> np.uint32(drop)) & np.uint32(1)
-    keep_mask = np.uint32((0xFFFFFFFF >> drop) << drop)
-    rounded = (u + np.uint32((1 << (drop - 1)) - 1) + lowest_kept) & keep_mask
-    return rounded.view(np.float32)
-
-
-#: Largest sample count of one ``mi.render`` call (a power of two, see :func:`spp_chunks`).
-MAX_CHUNK_SPP = 1024
-
-
-def spp_chunks(spp: int, seed: int) -> list[tuple[int, int]]:
-    """``spp`` samples per pixel as ``mi.render`` calls: ``[(samples, seed), ...]``.
-
-    Mitsuba lays a pixel's samples out in consecutive lanes and adds them into the film
-    with atomic scatter-adds; Dr.Jit's LLVM backend runs the lanes in blocks of 16,384 on
-    its thread pool. A pixel whose samples straddle two blocks is summed by two threads in
-    a schedule-dependent order (float addition does not associate), so its value changes
-    in the last bits from run to run. With a power-of-two count per call (at most
-    :data:`MAX_CHUNK_SPP`) no pixel straddles a block. The chunks are the binary digits of
-    ``spp``, largest first; the first keeps ``seed`` (a power-of-two ``spp`` is one
-    unchanged call), the others get seeds derived from it.
-
-    >>> [n for n, _ in spp_chunks(11, 7)], spp_chunks(11, 7)[0][1], spp_chunks(64, 7)
-    ([8, 2, 1], 7, [(64, 7)])
-    """
-    sizes = [MAX_CHUNK_SPP] * (spp // MAX_CHUNK_SPP)
-    rest = spp % MAX_CHUNK_SPP
-    sizes += [1 << b for b in reversed(range(rest.bit_length())) if rest >> b & 1]
-    extra = np.random.SeedSequence([seed, 0xC4A7]).generate_state(max(len(sizes) - 1, 1),
-                                                                   dtype=np.uint32)
-    seeds = [int(seed)] + [int(x) for x in extra[: len(sizes) - 1]]
-    return list(zip(sizes, seeds))
-
-
-@contextmanager
-def jit_thread_count(dr, threads: int):
-    """Run the block with Dr.Jit's thread pool at ``threads`` threads, then restore it.
-
-    Mitsuba builds its Embree BVH on this pool (``rtcJoinCommitScene`` from every pool
-    thread) whenever scene parameters change; on more than one thread the tree, and with
-    it which of two triangles sharing an edge a ray hits, depends on thread scheduling.
-    The renderer therefore updates scenes on one thread and renders on all.
-    """
-    old = int(dr.thread_count())
-    if old == threads:
-        yield
-        return
-    dr.set_thread_count(int(threads))
-    try:
-        yield
-    finally:
-        dr.set_thread_count(old)
-
-
-def denoiser_guides(aux: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Albedo (clipped to [0, 1]) and unit normals (0 where none) from the H x W x 6 AOV
-    sum, both rounded to :data:`SIGNIFICANT_BITS`."""
-    albedo = np.clip(aux[..., 0:3], 0.0, 1.0).astype(np.float32)
-    nrm = aux[..., 3:6]
-    nlen = np.linalg.norm(nrm, axis=-1, keepdims=True)
-    normal = np.where(nlen > 1e-6, nrm / np.maximum(nlen, 1e-6), 0.0).astype(np.float32)
-    return round_significand(albedo), round_significand(normal)
 
 
 class Renderer:
@@ -900,118 +813,3 @@ class Renderer:
                     "estimate": "same formula on the two denoised parts",
                 }
         return np.maximum(np.nan_to_num(den, nan=0.0, posinf=0.0), 0.0).astype(np.float32)
-
-
-# --------------------------------------------------------------------------- writing
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-    os.replace(tmp, path)
-
-
-def write_exr(path: str | Path, rgb: np.ndarray, attributes: Mapping[str, str] | None = None) -> Path:
-    """Write an H x W x 3 float32 image as OpenEXR (ZIP, channels R G B), atomically."""
-    import OpenEXR
-
-    path = Path(path)
-    rgb = np.ascontiguousarray(np.asarray(rgb, np.float32))
-    if rgb.ndim != 3 or rgb.shape[2] != 3:
-        raise ValueError(f"expected H x W x 3, got {rgb.shape}")
-    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
-    for k, v in (attributes or {}).items():
-        header[k] = str(v)
-    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}.exr")
-    with OpenEXR.File(header, {"RGB": rgb}) as f:
-        f.write(str(tmp))
-    os.replace(tmp, path)
-    return path
-
-
-def read_exr(path: str | Path) -> np.ndarray:
-    """Read an RGB OpenEXR file to H x W x 3 float32."""
-    import OpenEXR
-
-    with OpenEXR.File(str(path)) as f:
-        ch = f.channels()
-        if "RGB" in ch:
-            return np.asarray(ch["RGB"].pixels, np.float32)
-        return np.stack([np.asarray(ch[c].pixels, np.float32) for c in "RGB"], axis=-1)
-
-
-def tonemap_preview(radiance: np.ndarray, key: float = 0.18) -> np.ndarray:
-    """8-bit sRGB view of linear radiance, for people to look at (not for training).
-
-    Grey-world white balance (the radiance itself keeps the light's colour); auto
-    exposure: the log-average luminance maps to ``key``, but never so bright that more
-    than 10 % of the pixels reach white (night scenes: a dark sky must not blow out the
-    lit street); then a soft shoulder and sRGB encoding.
-    """
-    radiance = np.asarray(radiance, np.float64)
-    means = radiance.reshape(-1, 3).mean(axis=0)
-    if means.min() > 0:
-        radiance = radiance * np.clip(means[1] / means, 0.5, 2.0)
-    y = luminance_cd_m2(radiance)
-    pos = y[y > 0]
-    if pos.size == 0:
-        return np.zeros(radiance.shape, np.uint8)
-    log_avg = float(np.exp(np.mean(np.log(np.clip(pos, np.percentile(pos, 1), None)))))
-    p90 = float(np.percentile(y, 90))
-    scale = key / log_avg
-    if p90 > 0:
-        scale = min(scale, 2.0 / p90)  # p90 lands at ~0.67 after the shoulder
-    x = radiance * (scale * K_LUMINANCE)
-    x = x / (1.0 + x / 4.0)  # soft shoulder, white at ~4
-    x = np.clip(x * 1.25, 0.0, 1.0)
-    srgb = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
-    return (np.clip(srgb, 0, 1) * 255 + 0.5).astype(np.uint8)
-
-
-def draw_boxes(image: np.ndarray, labels: list) -> object:
-    """PIL image with the label boxes drawn (class colour; thin for difficult)."""
-    from PIL import Image, ImageDraw
-
-    im = Image.fromarray(image)
-    d = ImageDraw.Draw(im)
-    for lab in labels:
-        x1, y1, x2, y2 = lab["box"]
-        col = CLASS_COLOURS.get(lab["class"], (255, 255, 0))
-        if lab.get("difficult"):
-            col = tuple(int(c * 0.6) for c in col)
-        d.rectangle([x1, y1, x2 - 1, y2 - 1], outline=col, width=1 if lab.get("difficult") else 2)
-        text = f"{lab['class']}{' ?' if lab.get('difficult') else ''}"
-        ty = y1 - 11 if y1 >= 11 else y2 + 1
-        d.text((x1 + 1, ty), text, fill=col)
-    return im
-
-
-def write_render(result: RenderResult, scene, out_dir) -> dict[str, Path]:
-    """Write ``radiance.exr``, ``instances.png`` (16-bit), ``scene.json``, ``labels.json``
-    and ``preview.png`` into ``out_dir`` (created); every file written atomically."""
-    import io
-
-    from PIL import Image
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = {name: out / name for name in
-             ("radiance.exr", "instances.png", "scene.json", "labels.json", "preview.png")}
-    write_exr(paths["radiance.exr"], result.radiance,
-              {"rawsight_radiance_unit": RADIANCE_UNIT, "rawsight_seed": str(scene.seed)})
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(result.instances.astype(np.uint16))).save(buf, format="PNG")
-    _atomic_write_bytes(paths["instances.png"], buf.getvalue())
-    h, w = result.instances.shape
-    doc = scene.to_dict()
-    doc["summary"] = scene.summary()
-    doc["render"] = result.stats
-    _atomic_write_bytes(paths["scene.json"], (json.dumps(doc, indent=1) + "\n").encode())
-    lab = {"width": w, "height": h,
-           "box_format": "[x1, y1, x2, y2] pixel-edge coordinates, x2/y2 exclusive "
-                         "(docs/dataset-format.md)",
-           "labels": result.labels}
-    _atomic_write_bytes(paths["labels.json"], (json.dumps(lab, indent=1) + "\n").encode())
-    buf = io.BytesIO()
-    draw_boxes(tonemap_preview(result.radiance), result.labels).save(buf, format="PNG")
-    _atomic_write_bytes(paths["preview.png"], buf.getvalue())
-    return paths

@@ -58,6 +58,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import InputError
+from .anchor_fit import fit_anchors, training_box_samples  # noqa: F401
+from .camera_branch import camera_branch_stats, param_groups
 
 LOSS_KEYS = ("loss_classifier", "loss_box_reg", "loss_objectness", "loss_rpn_box_reg")
 METRIC_KEYS = ("map_50", "map_75", "map")
@@ -221,104 +223,6 @@ def as_ordinary_boxes(target: dict) -> dict:
     if "iscrowd" in out:
         out["iscrowd"] = out["iscrowd"].new_zeros(out["iscrowd"].shape)
     return out
-
-
-def param_groups(model, cfg: "TrainConfig") -> list[dict]:
-    """SGD parameter groups: the image branch at the base lr and weight decay; the camera
-    branch (raw-cam) at ``camera_lr_factor`` x lr, its gate without weight decay."""
-    encoder = model.frcnn.backbone.encoder if model.uses_camera else None
-    branch = {id(p) for p in encoder.parameters()} if encoder is not None else set()
-    gate = set()
-    if encoder is not None:
-        gate = {id(p) for p in ([encoder.alpha] if encoder.alpha is not None
-                                else list(encoder.film.parameters()))}
-    trainable = [p for p in model.parameters() if p.requires_grad]
-    groups = [{"name": "image", "params": [p for p in trainable if id(p) not in branch],
-               "lr": cfg.lr, "weight_decay": cfg.weight_decay}]
-    if encoder is not None:
-        lr = cfg.lr * cfg.camera_lr_factor
-        groups.append({"name": "camera", "lr": lr, "weight_decay": cfg.weight_decay,
-                       "params": [p for p in trainable if id(p) in branch and id(p) not in gate]})
-        groups.append({"name": "camera_gate", "lr": lr, "weight_decay": 0.0,
-                       "params": [p for p in trainable if id(p) in gate]})
-    return [g for g in groups if g["params"]]
-
-
-def camera_branch_stats(model, cameras) -> dict[str, float]:
-    """Gradient norm of the camera branch (call after ``backward``) and its gate's spread
-    on this batch: ``gate_min``/``gate_mean``/``gate_max`` over images and channels of the
-    multiplicative scale (1 everywhere at initialisation). Empty for models without one."""
-    import torch
-
-    if not model.uses_camera:
-        return {}
-    encoder = model.frcnn.backbone.encoder
-    grads = [p.grad.detach().flatten() for p in encoder.parameters() if p.grad is not None]
-    norm = float(torch.cat(grads).norm()) if grads else 0.0
-    with torch.no_grad():
-        scale, _ = encoder(cameras)
-    return {"camera_grad_norm": norm, "gate_min": float(scale.min()),
-            "gate_mean": float(scale.mean()), "gate_max": float(scale.max())}
-
-
-def training_box_samples(dataset, representation: str, include_difficult: bool = False,
-                         resize: tuple[int, int] | None = None) -> list:
-    """:class:`~detector.model.anchors.BoxSample` of every training item (boxes as the model
-    sees them: halved for ``packed``; scaled as torchvision's transform scales them for an
-    rgb model with ``resize = (min_size, max_size)``), read from the annotations where the
-    dataset has them (no image is decoded), else from its items."""
-    from ..model.anchors import BoxSample
-
-    scale = 0.5 if representation == "packed" else 1.0
-    out = []
-    for i in range(len(dataset)):
-        ds, j = dataset.locate(i) if hasattr(dataset, "locate") else (dataset, i)
-        if hasattr(ds, "annotation") and hasattr(ds, "image_size"):
-            h, w = ds.image_size(j)
-            boxes = [o.box for o in ds.annotation(j).objects
-                     if include_difficult or not o.difficult]
-            boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * scale
-        else:
-            image, target, _ = ds[j]
-            h, w = image.shape[-2:]
-            keep = (target["iscrowd"] == 0) | include_difficult
-            boxes = target["boxes"][keep].double().numpy().reshape(-1, 4)
-        if resize is not None:
-            r = min(resize[0] / min(h, w), resize[1] / max(h, w))
-            h, w, boxes = math.floor(h * r), math.floor(w * r), boxes * r
-        out.append(BoxSample(height=int(h), width=int(w), boxes=boxes))
-    return out
-
-
-def fit_anchors(cfg: "TrainConfig", train_ds, model_kwargs: dict) -> dict:
-    """Anchor sizes for ``cfg`` fitted to the training boxes (see the module doc)."""
-    import torch
-
-    from ..model import ModelConfig, build_from_config
-    from ..model.anchors import anchor_coverage, feature_shapes, fit_anchor_sizes
-    from ..model.backbone import FPN_LEVELS, default_anchor_sizes
-
-    mc = ModelConfig(kind="raw" if cfg.model == "raw-cam" else cfg.model,
-                     **{k: v for k, v in model_kwargs.items() if k not in ("gate", "attention")})
-    with torch.random.fork_rng():
-        probe = build_from_config(mc).frcnn.backbone.inner.eval()
-    shapes: dict[tuple[int, int], list] = {}
-
-    def feature_hw_of(h: int, w: int):
-        if (h, w) not in shapes:
-            shapes[(h, w)] = feature_shapes(probe, mc.in_channels, h, w, mc.size_divisible)
-        return shapes[(h, w)]
-
-    resize = (mc.min_size, mc.max_size) if mc.min_size is not None else None
-    samples = training_box_samples(train_ds, mc.representation, cfg.train_difficult, resize)
-    sizes, record = fit_anchor_sizes(samples, FPN_LEVELS[mc.backbone], mc.aspect_ratios,
-                                     feature_hw_of, mc.size_divisible)
-    default = [list(v) for v in default_anchor_sizes(mc.backbone)]
-    record["default_sizes"] = default
-    record["default_coverage"] = anchor_coverage(samples, default, mc.aspect_ratios,
-                                                 feature_hw_of, mc.size_divisible)["coverage"]
-    record["aspect_ratios"] = list(mc.aspect_ratios)
-    return record
 
 
 def fit_image_stats(dataset, max_images: int = 32, transform: str = "linear"
