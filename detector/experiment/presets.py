@@ -84,8 +84,9 @@ PRESETS: dict[str, Preset] = {
     "cpu-small": Preset(
         name="cpu-small",
         description=("2-core CPU: ResNet-18 + a 128-wide FPN; raw kinds read the packed "
-                     "4 x 100 x 150 RGGB planes of the 300 x 200 benchmark, rgb its sRGB "
-                     "rendition resized to the same 100 x 150; anchors fitted to the training "
+                     "4 x 100 x 150 RGGB planes of the 300 x 200 benchmark under a "
+                     "variance-stabilising sqrt, rgb its sRGB rendition resized to the same "
+                     "100 x 150; anchors fitted to the training "
                      "boxes; 64 RoIs per image, 256-wide box head, 600/300 proposals; batch 4, "
                      f"lr 0.02, 300 warm-up steps, cosine decay, {CPU_SMALL_EPOCHS} epochs"),
         recipe={
@@ -93,11 +94,12 @@ PRESETS: dict[str, Preset] = {
             "warmup_iters": 300, "backbone": "resnet18", "augment": "flip",
             "grad_clip": 10.0,
             "model_options": {"box_batch_size_per_image": 64, "box_head_width": 256,
-                              "fpn_channels": 128,
+                              "fpn_channels": 128, "input_transform": "sqrt",
                               "rpn_pre_nms_top_n_train": 600, "rpn_post_nms_top_n_train": 300,
                               "rpn_pre_nms_top_n_test": 600, "rpn_post_nms_top_n_test": 300},
             "raw_representation": "packed",
-            "rgb_model_options": {"min_size": 100, "max_size": 150}, "eval_batch": 4,
+            "rgb_model_options": {"min_size": 100, "max_size": 150,
+                                  "input_transform": "linear"}, "eval_batch": 4,
         },
         data_size=(300, 200),
         notes="datasets/bench#train (640 images of 300 x 200: 160 scenes x 4 captures), "
