@@ -133,7 +133,7 @@ def kind_train_fields(recipe: Mapping[str, Any], kind: str) -> dict[str, Any]:
 
     >>> r = get_preset("cpu-small").recipe
     >>> kind_train_fields(r, "raw")["representation"], kind_train_fields(r, "rgb")["representation"]
-    ('mosaic', 'rgb')
+    ('packed', 'rgb')
     """
     fields = {k: copy.deepcopy(v) for k, v in recipe.items() if k not in RECIPE_EXTRA_KEYS}
     options = dict(fields.get("model_options") or {})
