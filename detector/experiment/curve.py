@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Mapping
 
 from ..errors import InputError
+from .runner import write_text_atomic
 
 CURVE_COLUMNS = ("kind", "run", "step", "epoch", "map_50", "map_75", "map", "seconds")
 
@@ -83,9 +84,7 @@ def write_curve(runs: Mapping[str, str | os.PathLike], out: str | os.PathLike) -
     w = csv.DictWriter(buf, fieldnames=CURVE_COLUMNS, lineterminator="\n")
     w.writeheader()
     w.writerows(rows)
-    tmp = out / f".curve.csv.{os.getpid()}.tmp"
-    tmp.write_text(buf.getvalue(), encoding="utf-8")
-    os.replace(tmp, out / "curve.csv")
+    write_text_atomic(out / "curve.csv", buf.getvalue())
     _plot(rows, out / "curve.png")
     return rows
 
