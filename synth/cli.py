@@ -20,6 +20,8 @@ COMMAND_MODULES = (
     "synth.commands.generate",
     "synth.commands.sweep",
     "synth.commands.flatfield",
+    "synth.commands.calibrate",
+    "synth.commands.compare",
 )
 
 

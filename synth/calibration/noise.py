@@ -1,0 +1,300 @@
+"""The noise-level function of a CFA plane from the images themselves (no flat fields).
+
+Model (Foi, Trimeche, Katkovnik, Egiazarian, "Practical Poissonian-Gaussian noise modeling
+and fitting for single-image raw-data", IEEE TIP 17(10), 2008): a value ``x`` normalised to
+the white level has variance ``S x + O`` (shot noise ``S``, signal-independent ``O``), the
+DNG NoiseProfile's convention, and is clipped to ``[x_lo, 1]``. Here a third, nuisance term
+``P x^2`` absorbs what grows with the square of the signal inside a block (PRNU, fine scene
+texture); it is fitted and reported, never written into a profile.
+
+1. :func:`block_stats`: each plane ``h x w`` -> one-level Haar transform (unit-norm
+   coefficients, so white noise of variance ``s^2`` gives each detail band ``s^2``). Over
+   non-overlapping blocks of ``block x block`` coefficients: the block's level (mean of the
+   approximation LL), the HH band's mean square (the noise; HH cancels any locally linear
+   signal) and the LH / HL variances about their block means (edges and texture).
+2. A block is *smooth* when neither LH nor HL exceeds ``smooth_ratio`` x its HH (white noise
+   gives ratios near 1; for 64 coefficients ``F(63, 64) > 2`` has probability < 0.3 %).
+3. :func:`binned_points`: smooth blocks grouped by level (narrow groups where blocks are
+   dense, at most ``1 / bins`` wide unless that leaves fewer than ``min_blocks``): level = mean of the blocks' levels, variance =
+   median of their HH mean squares over the median of ``chi^2_k / k`` (``k`` coefficients).
+4. :func:`fit_noise_curve`: robust (soft-L1) weighted least squares of the points against
+   the *clipped* model (mean and variance of a Gaussian censored at ``x_lo`` and 1,
+   :func:`clipped_moments`), so points near black and white count with their clipping.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+#: A smooth block's LH and HL variances stay below this multiple of its HH mean square.
+SMOOTH_RATIO = 2.0
+#: Relative standard error of a median of chi^2_k / k over ``n`` blocks: ~1.2533 sqrt(2/(k n)).
+MEDIAN_EFFICIENCY = 1.2533
+
+
+@dataclass
+class BlockStats:
+    """Per-block statistics of one or more planes, all 1-D arrays of one length.
+
+    ``level``: mean normalised value; ``hh``: mean square of the HH coefficients (noise
+    variance estimate); ``lh``, ``hl``: variances of LH and HL about their block means.
+    ``coefficients``: HH coefficients per block.
+    """
+
+    level: np.ndarray
+    hh: np.ndarray
+    lh: np.ndarray
+    hl: np.ndarray
+    coefficients: int
+
+    def smooth(self, ratio: float = SMOOTH_RATIO) -> np.ndarray:
+        """Boolean mask of the smooth, non-constant blocks."""
+        return (self.hh > 0) & (self.lh <= ratio * self.hh) & (self.hl <= ratio * self.hh)
+
+    @staticmethod
+    def concatenate(parts: Sequence["BlockStats"]) -> "BlockStats":
+        if not parts:
+            return BlockStats(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0), 0)
+        ks = {p.coefficients for p in parts}
+        if len(ks) != 1:
+            raise ValueError("block statistics of different block sizes cannot be pooled")
+        cat = [np.concatenate([getattr(p, k) for p in parts]) for k in ("level", "hh", "lh", "hl")]
+        return BlockStats(*cat, coefficients=ks.pop())
+
+
+def block_stats(plane: np.ndarray, block: int = 8) -> BlockStats:
+    """Haar statistics of non-overlapping ``block x block`` coefficient blocks of a plane.
+
+    ``plane``: ``h x w`` normalised values; each block covers ``2 block x 2 block`` plane
+    pixels. Returns empty arrays when the plane holds no whole block.
+    """
+    plane = np.asarray(plane, dtype=np.float64)
+    side = 2 * block
+    nby, nbx = plane.shape[0] // side, plane.shape[1] // side
+    p = plane[:nby * side, :nbx * side]
+    a, b = p[0::2, 0::2], p[0::2, 1::2]
+    c, d = p[1::2, 0::2], p[1::2, 1::2]
+    ll = (a + b + c + d) / 4.0
+    hh = (a - b - c + d) / 2.0
+    lh = (a + b - c - d) / 2.0
+    hl = (a - b + c - d) / 2.0
+
+    def blocks(band: np.ndarray) -> np.ndarray:
+        return band.reshape(nby, block, nbx, block).transpose(0, 2, 1, 3).reshape(nby * nbx, -1)
+
+    return BlockStats(level=blocks(ll).mean(axis=1), hh=(blocks(hh) ** 2).mean(axis=1),
+                      lh=blocks(lh).var(axis=1), hl=blocks(hl).var(axis=1),
+                      coefficients=block * block)
+
+
+def median_chi2_factor(k: int) -> float:
+    """Median of ``chi^2_k / k`` (Wilson-Hilferty): ``(1 - 2 / (9 k))^3``."""
+    return (1.0 - 2.0 / (9.0 * k)) ** 3
+
+
+@dataclass
+class NoisePoints:
+    """Binned noise estimates: level ``x``, variance, and the blocks each point rests on."""
+
+    x: np.ndarray
+    variance: np.ndarray
+    blocks: np.ndarray
+    coefficients: int
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+
+def binned_points(stats: BlockStats, *, bins: int = 40, min_blocks: int = 8,
+                  smooth_ratio: float = SMOOTH_RATIO) -> NoisePoints:
+    """Smooth blocks binned by level; see the module docstring (step 3).
+
+    Consecutive blocks in level order form one point until it holds ``target`` blocks
+    (``max(min_blocks, N / (2 bins))`` of ``N`` smooth blocks) or spans ``1 / bins`` of
+    level, whichever comes first, but never fewer than ``min_blocks``: dense levels (the
+    shadows of most photos) get many narrow points, sparse ones wide points. A point is
+    never narrower than 4 standard errors of a block's level (``sqrt(var / (4 k))`` for
+    ``4 k`` pixels a block).
+    """
+    mask = stats.smooth(smooth_ratio)
+    level, hh = stats.level[mask], stats.hh[mask]
+    order = np.argsort(level, kind="stable")
+    level, hh = level[order], hh[order]
+    min_blocks = max(int(min_blocks), 1)
+    target = max(min_blocks, len(level) // (2 * bins))
+    k = max(stats.coefficients, 1)
+    factor = median_chi2_factor(k)
+    xs, vs, ns = [], [], []
+    start = 0
+    while len(level) - start >= min_blocks:
+        by_width = int(np.searchsorted(level, level[start] + 1.0 / bins, side="right"))
+        # Never narrower than +-2 standard errors of a block's level: sorting by a level
+        # that is itself noisy would otherwise follow the level-variance correlation of
+        # clipped data (a flat black floor) instead of the noise-level function.
+        level_se = math.sqrt(float(np.median(hh[start:start + min_blocks])) / (4 * k))
+        by_noise = int(np.searchsorted(level, level[start] + 4.0 * level_se, side="right"))
+        stop = max(start + min_blocks, by_noise, min(start + target, by_width))
+        if len(level) - stop < min_blocks:
+            stop = len(level)
+        xs.append(float(level[start:stop].mean()))
+        vs.append(float(np.median(hh[start:stop]) / factor))
+        ns.append(stop - start)
+        start = stop
+    return NoisePoints(np.array(xs), np.array(vs), np.array(ns, dtype=int), stats.coefficients)
+
+
+def clipped_moments(mu: np.ndarray, variance: np.ndarray, lo: float, hi: float
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and variance of ``N(mu, variance)`` censored to ``[lo, hi]``."""
+    from scipy.special import ndtr
+
+    sigma = np.sqrt(np.maximum(variance, 1e-30))
+    a, b = (lo - mu) / sigma, (hi - mu) / sigma
+    pdf_a, pdf_b = np.exp(-0.5 * a * a) / math.sqrt(2 * math.pi), np.exp(-0.5 * b * b) / math.sqrt(2 * math.pi)
+    cdf_a, cdf_b = ndtr(a), ndtr(b)
+    inside = cdf_b - cdf_a
+    m1 = mu * inside + sigma * (pdf_a - pdf_b)
+    m2 = ((mu * mu + sigma * sigma) * inside + 2 * mu * sigma * (pdf_a - pdf_b)
+          + sigma * sigma * (np.nan_to_num(a * pdf_a) - np.nan_to_num(b * pdf_b)))
+    mean = m1 + lo * cdf_a + hi * (1.0 - cdf_b)
+    second = m2 + lo * lo * cdf_a + hi * hi * (1.0 - cdf_b)
+    return mean, np.maximum(second - mean * mean, 0.0)
+
+
+def rounded_floor_moments(mu: np.ndarray, variance: np.ndarray, lo: float, step: float
+                          ) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and variance of ``N(mu, variance)`` rounded to multiples of ``step`` above
+    ``lo`` and clipped there: ``lo + step max(round((y - lo) / step), 0)``.
+
+    ``variance`` includes the rounding's ``step^2 / 12``; the analogue part is the rest.
+    Near a black level of 0 with under ~3 steps of noise (a D3200 at ISO 100) the
+    continuous censored model is off by a quarter; this is exact there.
+    """
+    from scipy.special import ndtr
+
+    sigma = np.sqrt(np.maximum(variance - step * step / 12.0, (0.05 * step) ** 2))
+    top = int(np.ceil(float(np.max((mu - lo) / step + 10.0 * sigma / step)))) + 2
+    k = np.arange(max(top, 2), dtype=np.float64)
+    upper = ndtr((lo + (k[None, :] + 0.5) * step - mu[:, None]) / sigma[:, None])
+    prob = np.diff(np.concatenate([np.zeros((len(mu), 1)), upper], axis=1), axis=1)
+    values = lo + k * step
+    mean = prob @ values
+    second = prob @ (values * values)
+    return mean, np.maximum(second - mean * mean, 0.0)
+
+
+def clipped_variance_at(x: np.ndarray, params: Sequence[float], lo: float, hi: float = 1.0,
+                        step: float | None = None) -> np.ndarray:
+    """Variance of a clipped observation whose *observed* mean is ``x``, model ``S, O, P``.
+
+    ``step``: the quantisation step (normalised units); where given, levels within a few
+    noise deviations of ``lo`` with under 3 steps of noise use
+    :func:`rounded_floor_moments`, elsewhere the continuous :func:`clipped_moments`.
+    """
+    s, o, p = params
+    sigma_lo = math.sqrt(max(s * max(lo, 0.0) + o + p * lo * lo, 1e-30))
+    sigma_hi = math.sqrt(max(s * hi + o + p * hi * hi, 1e-30))
+    mu = np.unique(np.concatenate([np.linspace(lo - 0.05, hi + 0.2, 1500),
+                                   lo + sigma_lo * np.linspace(-8.0, 12.0, 400),
+                                   hi + sigma_hi * np.linspace(-12.0, 8.0, 400)]))
+    signal = np.maximum(mu, 0.0)  # below black there is no shot noise, only O
+    variance = np.maximum(s * signal + o + p * signal * signal, 0.0)
+    mean, var = clipped_moments(mu, variance, lo, hi)
+    if step is not None and step > 0:
+        near = (mu - lo < 6.0 * np.sqrt(variance)) & (variance < 9.0 * step * step) & (mu > lo - 0.01)
+        if near.any():
+            mean[near], var[near] = rounded_floor_moments(mu[near], variance[near], lo, step)
+    mean = np.maximum.accumulate(mean)  # monotone for interpolation
+    return np.interp(x, mean, var)
+
+
+@dataclass
+class NoiseCurve:
+    """A fitted noise-level function ``var = S x + O (+ P x^2)`` of one channel.
+
+    ``residual``: RMS relative deviation of the points from the fitted clipped model;
+    ``blocks``: smooth blocks used; ``files``: files pooled; points for plots and reports.
+    """
+
+    S: float
+    O: float
+    P: float
+    residual: float
+    blocks: int
+    files: int
+    x_range: list[float]
+    points: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def std_at(self, x: np.ndarray) -> np.ndarray:
+        """Unclipped noise standard deviation at normalised level ``x``."""
+        x = np.asarray(x, dtype=np.float64)
+        return np.sqrt(np.maximum(self.S * x + self.O + self.P * x * x, 0.0))
+
+
+def initial_guess(points: NoisePoints, lo: float) -> np.ndarray:
+    """Non-negative linear least squares of the unclipped points: S, O, P."""
+    from scipy.optimize import nnls
+
+    keep = points.x < 0.9
+    if keep.sum() < 3:
+        keep = np.ones(len(points), dtype=bool)
+    x, v, n = points.x[keep], points.variance[keep], points.blocks[keep]
+    w = np.sqrt(n) / np.maximum(v, 1e-30)
+    a = np.stack([np.maximum(x, 0.0), np.ones_like(x), np.maximum(x, 0.0) ** 2], axis=1) * w[:, None]
+    guess, _ = nnls(a, v * w)
+    floor = max(float(np.median(points.variance)) * 1e-3, 1e-14)
+    return np.maximum(guess, [floor, floor, 0.0])
+
+
+def fit_noise_curve(points: NoisePoints, *, lo: float = 0.0, hi: float = 1.0,
+                    step: float | None = None, files: int = 1, quadratic: bool = True) -> NoiseCurve | None:
+    """Robust fit of the clipped model to the points; ``None`` with fewer than 3 points.
+
+    Residuals are ``(observed - model) / standard error`` with the standard error of a
+    median of ``chi^2_k / k`` over ``n`` blocks; soft-L1 loss (scale 2) tempers outliers
+    (blocks with texture the smoothness test let through). ``quadratic=False`` fixes
+    ``P = 0`` (the plain Poissonian-Gaussian model). ``lo``, ``hi``: the clip levels
+    (normalised: raw 0 is ``-black / (white - black)``, white is 1); ``step``: one stored
+    unit, ``1 / (white - black)``.
+    """
+    from scipy.optimize import least_squares
+
+    if len(points) < 3:
+        return None
+    guess = initial_guess(points, lo)
+    v_min, v_max = float(points.variance.min()), float(points.variance.max())
+    scale = np.array([max(guess[0], 1e-6 * v_max), max(guess[1], v_min, 1e-30),
+                      max(guess[2], guess[0], 1e-12)])
+    se_rel = MEDIAN_EFFICIENCY * np.sqrt(2.0 / (points.coefficients * points.blocks))
+    n_params = 3 if quadratic else 2
+
+    def params_of(u: np.ndarray) -> list[float]:
+        return list(u * scale[:n_params]) + [0.0] * (3 - n_params)
+
+    def residuals(u: np.ndarray) -> np.ndarray:
+        model = clipped_variance_at(points.x, params_of(u), lo, hi, step)
+        return (points.variance - model) / (np.maximum(model, 1e-30) * se_rel)
+
+    # Two starts: the linear guess, and the same with O at the quietest point's variance
+    # (the linear guess can put O near 0 when the darkest points are clipped).
+    starts = [guess[:n_params] / scale[:n_params], np.array([guess[0], v_min, guess[2]])[:n_params]
+              / scale[:n_params]]
+    result = min((least_squares(residuals, np.maximum(u0, 0.0), bounds=(0.0, np.inf),
+                                loss="soft_l1", f_scale=2.0) for u0 in starts),
+                 key=lambda r: r.cost)
+    s, o, p = params_of(result.x)
+    model = clipped_variance_at(points.x, [s, o, p], lo, hi, step)
+    rel = (points.variance - model) / np.maximum(model, 1e-30)
+    return NoiseCurve(S=float(s), O=float(o), P=float(p),
+                      residual=float(np.sqrt(np.mean(rel * rel))),
+                      blocks=int(points.blocks.sum()), files=int(files),
+                      x_range=[float(points.x.min()), float(points.x.max())],
+                      points={"x": points.x.tolist(), "variance": points.variance.tolist(),
+                              "blocks": points.blocks.tolist()})

@@ -1,0 +1,180 @@
+"""One raw file as normalised CFA planes: :func:`read_raw_image` (rawpy/LibRaw and EXIF).
+
+``x = (v - black) / (white - black)``: the value as a fraction of the white level, the
+DNG NoiseProfile's convention. Planes are split by the 2 x 2 CFA phase: ``planes[c]`` is
+the list of ``h/2 x w/2`` float64 arrays of channel ``c`` (R, G, B; green has two).
+Canonical datasets' ``.npy`` mosaics (float32, black subtracted, RGGB) are read too, with
+black and white levels from their meta file.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..profiles import CFA_PATTERNS, CHANNEL_INDEX
+
+CHANNELS = "RGB"
+CAMERA_KEYS = ("iso", "exposure_time_s", "f_number", "focal_length_mm")
+
+
+@dataclass
+class RawImage:
+    """A raw mosaic and what the noise analysis needs about it.
+
+    ``mosaic``: ``H x W`` float64 stored values (black level included); ``black_level`` and
+    ``white_level`` in the same units; ``camera``: ISO, exposure time (s), F-number, focal
+    length (mm), ``None`` where the file does not say.
+    """
+
+    path: str
+    mosaic: np.ndarray
+    cfa_pattern: str
+    black_level: float
+    white_level: float
+    camera: dict[str, float | None] = field(default_factory=dict)
+    make: str | None = None
+    model: str | None = None
+    color_matrix: list[float] | None = None
+
+    @property
+    def span(self) -> float:
+        return float(self.white_level - self.black_level)
+
+    def normalised(self) -> np.ndarray:
+        """``H x W`` ``(v - black) / (white - black)``."""
+        return (self.mosaic - self.black_level) / self.span
+
+    def planes(self) -> dict[int, list[np.ndarray]]:
+        """Channel index (0 R, 1 G, 2 B) -> its CFA planes, normalised, even sides."""
+        x = self.normalised()
+        h, w = (x.shape[0] // 4) * 2, (x.shape[1] // 4) * 2
+        out: dict[int, list[np.ndarray]] = {0: [], 1: [], 2: []}
+        for k, letter in enumerate(self.cfa_pattern):
+            dy, dx = divmod(k, 2)
+            out[CHANNEL_INDEX[letter]].append(x[dy:dy + 2 * h:2, dx:dx + 2 * w:2][:h, :w])
+        return out
+
+
+def _positive(value: Any) -> float | None:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) and v > 0 else None
+
+
+def _exif_number(tag: Any) -> float | None:
+    values = getattr(tag, "values", tag)
+    if isinstance(values, (list, tuple)):
+        if not values:
+            return None
+        values = values[0]
+    try:
+        if hasattr(values, "numerator"):
+            return _positive(Fraction(values.numerator, values.denominator)) \
+                if values.denominator else None
+        return _positive(values)
+    except (TypeError, ValueError, ZeroDivisionError):
+        return None
+
+
+def read_exif(path: str) -> dict[str, Any]:
+    """Camera settings, make and model from the file's EXIF (exifread); ``{}`` if none."""
+    import logging
+
+    import exifread
+
+    logging.getLogger("exifread").setLevel(logging.CRITICAL)
+    try:
+        with open(path, "rb") as fh:
+            tags = exifread.process_file(fh, details=False, extract_thumbnail=False)
+    except Exception:  # exifread raises many kinds on garbage input
+        return {}
+    names = {"iso": ("EXIF ISOSpeedRatings", "EXIF PhotographicSensitivity", "Image ISOSpeedRatings"),
+             "exposure_time_s": ("EXIF ExposureTime", "Image ExposureTime"),
+             "f_number": ("EXIF FNumber", "Image FNumber"),
+             "focal_length_mm": ("EXIF FocalLength", "Image FocalLength")}
+    out: dict[str, Any] = {}
+    for key, candidates in names.items():
+        tag = next((tags[n] for n in candidates if n in tags), None)
+        out[key] = _exif_number(tag) if tag is not None else None
+    for key, name in (("make", "Image Make"), ("model", "Image Model")):
+        if name in tags:
+            out[key] = str(tags[name]).strip() or None
+    return out
+
+
+def cfa_string(raw_pattern: Any, color_desc: bytes) -> str | None:
+    """``"RGGB"`` etc. from rawpy's 2 x 2 ``raw_pattern`` and ``color_desc``."""
+    desc = color_desc.decode("ascii", "replace") if isinstance(color_desc, bytes) else str(color_desc)
+    try:
+        s = "".join(desc[int(v)] for v in (raw_pattern[0][0], raw_pattern[0][1],
+                                            raw_pattern[1][0], raw_pattern[1][1]))
+    except (TypeError, IndexError, ValueError):
+        return None
+    return s if s in CFA_PATTERNS else None
+
+
+def read_raw_image(path: str | os.PathLike) -> RawImage:
+    """Read a raw file LibRaw knows (DNG, NEF, CR2, RW2, ...) through rawpy.
+
+    Raises :class:`InputError` with one sentence naming the file when it cannot be read,
+    has no 2 x 2 RGB Bayer pattern, or holds no image data.
+    """
+    import rawpy
+
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise InputError(f"{path}: no such file")
+    try:
+        with rawpy.imread(path) as raw:
+            mosaic = np.asarray(raw.raw_image_visible, dtype=np.float64).copy()
+            pattern = cfa_string(raw.raw_pattern, raw.color_desc)
+            black = float(np.mean(raw.black_level_per_channel))
+            white = float(raw.white_level)
+            cm = np.asarray(raw.rgb_xyz_matrix, dtype=np.float64)[:3].ravel()
+            other = {"iso": _positive(raw.other.iso_speed),
+                     "exposure_time_s": _positive(raw.other.shutter_speed),
+                     "f_number": _positive(raw.other.aperture),
+                     "focal_length_mm": _positive(raw.other.focal_length)}
+    except (rawpy.LibRawError, OSError, ValueError, AttributeError) as exc:
+        raise InputError(f"{path}: LibRaw cannot read it as a raw file ({type(exc).__name__}: "
+                         f"{exc})") from None
+    if pattern is None:
+        raise InputError(f"{path}: not a 2 x 2 RGB Bayer raw file (LibRaw pattern "
+                         f"{raw.color_desc!r})")
+    if not 0 <= black < white:
+        raise InputError(f"{path}: impossible black / white levels {black:g} / {white:g}")
+    if mosaic.ndim != 2 or min(mosaic.shape) < 4:
+        raise InputError(f"{path}: the raw image is empty")
+    exif = read_exif(path)
+    camera = {k: exif.get(k) or other[k] for k in CAMERA_KEYS}
+    return RawImage(path=path, mosaic=mosaic, cfa_pattern=pattern, black_level=black,
+                    white_level=white, camera=camera, make=exif.get("make"),
+                    model=exif.get("model"),
+                    color_matrix=[float(v) for v in cm] if np.abs(cm).sum() > 0 else None)
+
+
+def read_npy_mosaic(path: str | os.PathLike, meta: dict[str, Any]) -> RawImage:
+    """A canonical dataset's ``.npy`` mosaic (black subtracted, RGGB) with its meta file."""
+    path = os.fspath(path)
+    try:
+        mosaic = np.load(path, allow_pickle=False).astype(np.float64)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: cannot read the mosaic ({exc})") from None
+    if mosaic.ndim != 2:
+        raise InputError(f"{path}: the mosaic must be H x W, got shape {mosaic.shape}")
+    black = float(meta.get("black_level") or 0.0)
+    white = _positive(meta.get("white_level"))
+    if white is None or white <= black:
+        raise InputError(f"{path}: its meta file gives no usable white level")
+    camera = {k: _positive((meta.get("camera") or {}).get(k)) for k in CAMERA_KEYS}
+    return RawImage(path=path, mosaic=mosaic, cfa_pattern=str(meta.get("cfa_pattern", "RGGB")),
+                    black_level=black, white_level=white, camera=camera)

@@ -1,0 +1,193 @@
+"""From raw files to per-ISO noise curves and the sensor model's parameters.
+
+:func:`iso_noise_curves` pools the smooth blocks of every file of one ISO, per channel
+(R, G, B; both green planes pool), and fits :func:`synth.calibration.noise.fit_noise_curve`.
+:func:`fit_sensor` turns the green curves into the model of :mod:`synth.sensor` (one
+photosite per raw value, as in a camera's own raw file):
+
+- conversion gain ``K(ISO) = S (W - B)`` DN per electron at each ISO; the model's
+  ``K = K_base ISO / ISO_base`` is fitted in log space (weights: the blocks each curve rests
+  on); its residual is the RMS relative deviation of the per-ISO gains from the line;
+- read noise: ``O (W - B)^2 - 1/12 = K^2 pre^2 + post_dn^2`` (DN^2, quantisation removed):
+  non-negative least squares in ``K^2`` across ISOs gives the part before the gain
+  (electrons) and after it (DN, fixed; the profile stores it in electrons at base ISO).
+  With one ISO only the total is measurable; the split then keeps the base profile's
+  pre-amplifier value.
+
+A single frame's variance also holds the fixed patterns (DSNU adds to ``O``, PRNU and
+texture to the nuisance ``P x^2``), which the NoiseProfile of a synthetic DNG (temporal
+noise only) leaves out.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+from ..errors import InputError
+from .noise import BlockStats, NoiseCurve, binned_points, block_stats, fit_noise_curve
+from .rawfile import CHANNELS, RawImage
+
+#: An ISO's curve needs this many smooth blocks and binned points ("enough smooth area").
+MIN_SMOOTH_BLOCKS = 100
+MIN_POINTS = 6
+#: A curve whose RMS relative residual exceeds this is reported as unreliable.
+MAX_RESIDUAL = 0.3
+QUANTISATION_VARIANCE_DN2 = 1.0 / 12.0
+
+
+@dataclass
+class IsoCurves:
+    """The noise curves of one ISO: channel letter -> curve, and what they rest on."""
+
+    iso: float
+    files: list[str]
+    span: float
+    curves: dict[str, NoiseCurve] = field(default_factory=dict)
+    problems: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"iso": self.iso, "files": len(self.files), "span": self.span,
+                "curves": {c: v.to_dict() for c, v in self.curves.items()},
+                "problems": list(self.problems)}
+
+
+def image_block_stats(image: RawImage, block: int = 8) -> dict[int, BlockStats]:
+    """Channel index -> pooled block statistics of the image's CFA planes."""
+    return {c: BlockStats.concatenate([block_stats(p, block) for p in planes])
+            for c, planes in image.planes().items()}
+
+
+def iso_key(iso: float | None) -> float | None:
+    """ISO rounded to the nearest 1/3 stop's usual integer, so 399.9 and 400 pool."""
+    return None if iso is None else float(round(iso))
+
+
+def iso_noise_curves(images: Iterable[RawImage], *, block: int = 8, min_blocks: int = 8,
+                     quadratic: bool = True) -> tuple[dict[float, IsoCurves], list[str]]:
+    """Per-ISO, per-channel noise curves of ``images``; returns them and the problems found.
+
+    Files without an ISO are left out with a sentence naming them; so is a channel or an
+    ISO without enough smooth area (:data:`MIN_SMOOTH_BLOCKS` smooth blocks and
+    :data:`MIN_POINTS` points).
+    """
+    problems: list[str] = []
+    groups: dict[float, list[tuple[RawImage, dict[int, BlockStats]]]] = defaultdict(list)
+    for image in images:
+        iso = iso_key(image.camera.get("iso"))
+        if iso is None:
+            problems.append(f"{image.path}: no ISO in its metadata; left out")
+            continue
+        stats = image_block_stats(image, block)
+        if not any(s.smooth().any() for s in stats.values()):
+            dark = float((image.mosaic <= image.black_level).mean())
+            problems.append(f"{image.path}: no smooth blocks in its image data ({100 * dark:.1f} % "
+                            f"of its raw values are at or below black; a truncated or blank "
+                            f"file?); left out")
+            continue
+        groups[iso].append((image, stats))
+    out: dict[float, IsoCurves] = {}
+    for iso in sorted(groups):
+        members = groups[iso]
+        spans = [m[0].span for m in members]
+        lo = min(-m[0].black_level / m[0].span for m in members)
+        entry = IsoCurves(iso=iso, files=[m[0].path for m in members], span=float(np.mean(spans)))
+        for c, letter in enumerate(CHANNELS):
+            pooled = BlockStats.concatenate([m[1][c] for m in members])
+            smooth = int(pooled.smooth().sum())
+            points = binned_points(pooled, min_blocks=min_blocks)
+            if smooth < MIN_SMOOTH_BLOCKS or len(points) < MIN_POINTS:
+                entry.problems.append(f"ISO {iso:g} {letter}: not enough smooth area ({smooth} "
+                                      f"smooth blocks, {len(points)} points; need "
+                                      f"{MIN_SMOOTH_BLOCKS} and {MIN_POINTS})")
+                continue
+            curve = fit_noise_curve(points, lo=lo, hi=1.0, step=1.0 / entry.span,
+                                    files=len(members), quadratic=quadratic)
+            if curve is not None:
+                entry.curves[letter] = curve
+                if curve.residual > MAX_RESIDUAL:
+                    entry.problems.append(
+                        f"ISO {iso:g} {letter}: the fit's residual is {curve.residual:.2f} (over "
+                        f"{MAX_RESIDUAL}); the smooth blocks are not dominated by sensor noise "
+                        f"(texture, render noise, processing), so this estimate is unreliable")
+        problems += entry.problems
+        out[iso] = entry
+    return out, problems
+
+
+@dataclass
+class FittedValue:
+    """One estimated profile value with the file count and the fit's residual."""
+
+    value: Any
+    files: int
+    residual: float
+    how: str
+
+
+def fit_gain(curves: Mapping[float, IsoCurves], iso_base: float, channel: str = "G"
+             ) -> FittedValue | None:
+    """``K_base`` (DN/e- at ``iso_base``) from ``K(ISO) = S (W - B)``, proportional to ISO."""
+    rows = [(iso, c.curves[channel].S * c.span, c.curves[channel].blocks, len(c.files))
+            for iso, c in curves.items() if channel in c.curves and c.curves[channel].S > 0]
+    if not rows:
+        return None
+    logs = np.array([math.log(k * iso_base / iso) for iso, k, _, _ in rows])
+    weights = np.array([n for _, _, n, _ in rows], dtype=float)
+    log_base = float(np.sum(weights * logs) / weights.sum())
+    residual = float(np.sqrt(np.sum(weights * (np.exp(logs - log_base) - 1.0) ** 2) / weights.sum()))
+    isos = ", ".join(f"{iso:g}: {k:.4g}" for iso, k, _, _ in rows)
+    return FittedValue(value=math.exp(log_base), files=sum(r[3] for r in rows), residual=residual,
+                       how=f"{channel} shot-noise slope S (W - B) per ISO ({isos} DN/e-), "
+                           f"K = K_base ISO / {iso_base:g} fitted in log space")
+
+
+def fit_read_noise(curves: Mapping[float, IsoCurves], gain_base: float, iso_base: float,
+                   base_pre_e: float, channel: str = "G") -> FittedValue | None:
+    """Read noise before the gain (e-) and after it (e- at base ISO) from ``O`` across ISOs."""
+    from scipy.optimize import nnls
+
+    rows = []
+    for iso, c in curves.items():
+        if channel not in c.curves:
+            continue
+        k = gain_base * iso / iso_base
+        dark_dn2 = c.curves[channel].O * c.span ** 2 - QUANTISATION_VARIANCE_DN2
+        rows.append((iso, k, max(dark_dn2, 0.0), len(c.files)))
+    if not rows:
+        return None
+    k2 = np.array([r[1] ** 2 for r in rows])
+    y = np.array([r[2] for r in rows])
+    files = sum(r[3] for r in rows)
+    if len({r[0] for r in rows}) >= 2:
+        w = 1.0 / np.maximum(y, 1e-12)
+        (pre2, post2), _ = nnls(np.stack([k2, np.ones_like(k2)], axis=1) * w[:, None], y * w)
+        how = f"NNLS of O (W - B)^2 - 1/12 = K^2 pre^2 + post^2 over {len(rows)} ISOs"
+    else:
+        pre2 = min(base_pre_e ** 2, float(y[0] / k2[0]))
+        post2 = max(float(y[0] - k2[0] * pre2), 0.0)
+        how = (f"total from O at ISO {rows[0][0]:g} only; pre-amplifier part kept from the "
+               f"base profile ({base_pre_e:g} e-), the rest after the gain")
+    pred = k2 * pre2 + post2
+    residual = float(np.sqrt(np.mean(((pred - y) / np.maximum(y, 1e-12)) ** 2)))
+    value = {"pre_amplifier": float(math.sqrt(pre2)),
+             "post_amplifier_at_base_iso": float(math.sqrt(post2) / gain_base)}
+    return FittedValue(value=value, files=files, residual=residual, how=how)
+
+
+def fit_sensor(curves: Mapping[float, IsoCurves], base_profile) -> dict[str, FittedValue]:
+    """The noise parameters of the model: ``conversion_gain_dn_per_e_at_base_iso`` and
+    ``read_noise_e``, keyed like the profile's fields. Raises when nothing is estimable."""
+    gain = fit_gain(curves, base_profile.iso_base)
+    if gain is None:
+        raise InputError("no ISO had enough smooth area in its green planes to estimate the "
+                         "noise (see the problems above)")
+    out = {"conversion_gain_dn_per_e_at_base_iso": gain}
+    read = fit_read_noise(curves, gain.value, base_profile.iso_base, base_profile.read_noise_pre_e)
+    if read is not None:
+        out["read_noise_e"] = read
+    return out

@@ -1,0 +1,64 @@
+"""Frames of known noise for checking ``synth calibrate`` and ``synth compare``.
+
+The sensor model itself (:meth:`synth.sensor.SensorModel.photons_to_raw`, single
+photosites, no renderer) exposes a smooth synthetic photon field: a log ramp of levels
+from deep shadow (1e-4 of saturation, with a black floor) to beyond white, bent by a slow
+vertical wave, so every level has smooth area. Each DNG carries the model's NoiseProfile
+(tag 51041, :func:`synth.generate.capture_noise_profile`) and ``synth generate``'s
+identity, so the truth of every frame travels with it.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..profiles import SensorProfile
+from ..sensor import SensorModel
+
+EXPOSURE_TIME_S = 0.01
+
+
+def smooth_field(height: int, width: int, *, brightness: float = 1.0, top: float = 1.2
+                 ) -> np.ndarray:
+    """``H x W`` relative level in ``[1e-4, top] x brightness`` (1 = green saturation)."""
+    y, x = np.mgrid[0:height, 0:width] / max(height, width)
+    u = np.clip(-0.2 + 1.2 * (0.75 * x + 0.25 * (0.5 + 0.5 * np.sin(2 * np.pi * 0.7 * y))), 0, None)
+    return brightness * 10.0 ** (-4.0 + (4.0 + np.log10(top)) * u)
+
+
+def expose_field(model: SensorModel, iso: float, level: np.ndarray, rng: np.random.Generator,
+                 *, black_level: int | None = None):
+    """A :class:`synth.sensor.RawFrame` of a grey field (level 1 = green saturation)."""
+    qe = np.asarray(model.profile.colour_response)
+    grey = level * model.saturation_e(iso) / float(qe[1].sum())
+    photons = np.repeat(grey[..., None], 3, axis=2)
+    return model.photons_to_raw(photons, iso, EXPOSURE_TIME_S, rng, black_level=black_level)
+
+
+def write_smooth_frames(out_dir: str | os.PathLike, profile: SensorProfile, isos: Sequence[float],
+                        *, frames_per_iso: int = 1, size: tuple[int, int] = (384, 512),
+                        seed: int = 0) -> list[Path]:
+    """Write ``frames_per_iso`` DNGs per ISO (``size`` = height, width); returns the paths."""
+    from ..dng import write_dng
+    from ..generate import capture_noise_profile, dng_identity
+
+    model = SensorModel(profile)
+    rng = np.random.default_rng(seed)
+    level = smooth_field(*size)
+    paths = []
+    for iso in isos:
+        for k in range(frames_per_iso):
+            frame = expose_field(model, iso, level, rng)
+            path = Path(out_dir) / f"iso{int(iso):05d}_{k}.dng"
+            write_dng(path, frame.mosaic, cfa_pattern=frame.cfa_pattern,
+                      black_level=frame.black_level, white_level=frame.white_level, iso=iso,
+                      exposure_time_s=EXPOSURE_TIME_S, f_number=5.6, focal_length_mm=35.0,
+                      color_matrix=profile.color_matrix, as_shot_neutral=profile.as_shot_neutral,
+                      noise_profile=capture_noise_profile(model, frame, EXPOSURE_TIME_S),
+                      **dng_identity(profile))
+            paths.append(path)
+    return paths

@@ -1,0 +1,55 @@
+"""``synth calibrate``: a sensor profile from a user's own raw photos."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "calibrate",
+        help="estimate a sensor profile (noise vs ISO) from ordinary raw photos",
+        description="Estimate the noise-level function var = S x + O per ISO and CFA channel "
+                    "from smooth areas of ordinary raw photos (no flat fields, no chart), fit "
+                    "conversion gain against ISO and read noise before / after the gain, and "
+                    "write a profile synth generate --sensor accepts. Values the photos "
+                    "cannot give come from --base with their sources.",
+    )
+    p.add_argument("raw", nargs="+", help="raw files (DNG, NEF, CR2, RW2, ... any LibRaw reads)")
+    p.add_argument("--out", required=True, help="profile .yaml to write")
+    p.add_argument("--base", default=None,
+                   help="profile for what the photos cannot give (name or .yaml); default: "
+                        "nikon-d3200 as a stand-in, every copied value marked assumption")
+    p.add_argument("--name", default=None, help="profile name (default: from --out)")
+    p.add_argument("--block", type=int, default=8,
+                   help="block side in Haar coefficients (default 8 = 32 x 32 raw pixels)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=run)
+
+
+def print_summary(summary: dict) -> None:
+    print(f"wrote {summary['profile']} from {summary['files_used']} of "
+          f"{summary['files_read']} files read")
+    for iso, entry in summary["iso"].items():
+        cells = "  ".join(f"{c}: S {v['S']:.4g} O {v['O']:.4g} ({v['blocks']} blocks, "
+                          f"residual {v['residual']:.3f})" for c, v in entry["curves"].items())
+        print(f"  ISO {iso} ({entry['files']} files)  {cells}")
+    for key, fit in summary["fits"].items():
+        print(f"  {key}: {fit['value']} ({fit['files']} files, residual {fit['residual']:.3f})")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..calibration.calibrate import calibrate
+    from ..errors import InputError
+
+    if args.block < 2:
+        raise InputError(f"--block must be at least 2, got {args.block}")
+    summary = calibrate(args.raw, args.out, base=args.base, name=args.name, block=args.block,
+                        report=lambda s: print(f"synth calibrate: {s}", file=sys.stderr))
+    if args.json:
+        print(json.dumps(summary, indent=1))
+    else:
+        print_summary(summary)
+    return 0
