@@ -257,8 +257,9 @@ def fit_noise_curve(points: NoisePoints, *, lo: float = 0.0, hi: float = 1.0,
                     step: float | None = None, files: int = 1, quadratic: bool = True) -> NoiseCurve | None:
     """Robust fit of the clipped model to the points; ``None`` with fewer than 3 points.
 
-    Residuals are ``(observed - model) / standard error`` with the standard error of a
-    median of ``chi^2_k / k`` over ``n`` blocks; soft-L1 loss (scale 2) tempers outliers
+    Residuals are ``ln(observed / model) / standard error`` (symmetric, so scattered points
+    cannot push the model above them all) with the relative standard error of a median of
+    ``chi^2_k / k`` over ``n`` blocks; soft-L1 loss (scale 2) tempers outliers
     (blocks with texture the smoothness test let through). ``quadratic=False`` fixes
     ``P = 0`` (the plain Poissonian-Gaussian model). ``lo``, ``hi``: the clip levels
     (normalised: raw 0 is ``-black / (white - black)``, white is 1); ``step``: one stored
@@ -280,7 +281,7 @@ def fit_noise_curve(points: NoisePoints, *, lo: float = 0.0, hi: float = 1.0,
 
     def residuals(u: np.ndarray) -> np.ndarray:
         model = clipped_variance_at(points.x, params_of(u), lo, hi, step)
-        return (points.variance - model) / (np.maximum(model, 1e-30) * se_rel)
+        return np.log(np.maximum(points.variance, 1e-30) / np.maximum(model, 1e-30)) / se_rel
 
     # Two starts: the linear guess, and the same with O at the quietest point's variance
     # (the linear guess can put O near 0 when the darkest points are clipped).

@@ -62,3 +62,51 @@ def write_smooth_frames(out_dir: str | os.PathLike, profile: SensorProfile, isos
                       **dng_identity(profile))
             paths.append(path)
     return paths
+
+
+def write_smooth_dataset(root: str | os.PathLike, profile: SensorProfile, *, items: int = 6,
+                         isos: Sequence[float] = (400, 1600), brightness: float = 1.0,
+                         size: tuple[int, int] = (192, 256), black_level: int = 64,
+                         seed: int = 0) -> Path:
+    """A small canonical dataset of smooth frames (for ``synth compare`` tests and docs).
+
+    Camera settings and object boxes come from ``seed`` alone, so two datasets that differ
+    only in ``brightness`` (the scene's light, exposed by the same sensor) share them; the
+    ``black_level`` pedestal keeps the dark noise off the ADC floor.
+    """
+    from ..dataset import DatasetWriter
+    from ..generate import capture_noise_profile, dng_identity
+
+    model = SensorModel(profile)
+    layout = np.random.default_rng(seed)
+    noise = np.random.default_rng([seed, int(round(brightness * 1000))])
+    writer = DatasetWriter(root)
+    height, width = size
+    level = smooth_field(height, width, brightness=brightness, top=0.5)
+    ids = []
+    for index in range(items):
+        iso = float(isos[index % len(isos)])
+        camera = {"iso": iso, "exposure_time_s": float(layout.choice([1 / 500, 1 / 125, 1 / 30])),
+                  "f_number": float(layout.choice([4.0, 5.6, 8.0])),
+                  "focal_length_mm": float(layout.uniform(18, 55))}
+        objects = []
+        for _ in range(int(layout.integers(1, 4))):
+            w, h = (float(v) for v in layout.uniform(8, 80, size=2))
+            x1, y1 = float(layout.uniform(0, width - w)), float(layout.uniform(0, height - h))
+            objects.append({"class": str(layout.choice(["car", "person", "bicycle"])),
+                            "box": [x1, y1, x1 + w, y1 + h], "truncated": False,
+                            "occluded": False, "difficult": False})
+        frame = expose_field(model, iso, level, noise, black_level=black_level)
+        item_id = f"{index:06d}"
+        writer.write_item(item_id, mosaic=frame.mosaic, cfa_pattern=frame.cfa_pattern,
+                          black_level=frame.black_level, white_level=frame.white_level,
+                          camera=camera, objects=objects,
+                          meta={"source": "synth", "sensor": {"name": profile.name},
+                                "brightness": brightness},
+                          color_matrix=profile.color_matrix, as_shot_neutral=profile.as_shot_neutral,
+                          noise_profile=capture_noise_profile(model, frame, EXPOSURE_TIME_S),
+                          **dng_identity(profile))
+        ids.append(item_id)
+    writer.finalize(ids, config={"generator": "synth.calibration.testframes",
+                                 "brightness": brightness}, seed=seed)
+    return Path(root)
