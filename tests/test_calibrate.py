@@ -104,12 +104,14 @@ def test_without_base_copied_values_become_assumptions(tmp_path):
     assert "white_level_dn" not in profile.assumptions
 
 
-def test_real_files_give_one_sentence(realraw, capsys):
-    """The shipped real raw files are truncated (no image data): one clear sentence each."""
+def test_real_files_give_one_sentence(realraw, capsys, tmp_path):
+    """The shipped real raw files are truncated (no image data; LibRaw fills the missing
+    Canon data with zeros or leftover memory): one clear sentence each, no profile."""
     for name in ("canon-350d.dng", "panasonic-lx3.rw2"):
-        with pytest.raises(InputError, match="no ISO had enough smooth area"):
-            calibrate([realraw / name], realraw.parent / "never-written.yaml")
-        rc = synth_main(["calibrate", str(realraw / name), "--out", "/nonexistent/x.yaml"])
+        with pytest.raises(InputError, match="no ISO had enough smooth area|could be read"):
+            calibrate([realraw / name], tmp_path / "never-written.yaml")
+        assert not (tmp_path / "never-written.yaml").exists()
+        rc = synth_main(["calibrate", str(realraw / name), "--out", str(tmp_path / "x.yaml")])
         err = capsys.readouterr().err
         # LibRaw decodes these truncated files to zeros or leftover memory: never a traceback.
         assert rc == 2 and name in err and "Traceback" not in err
@@ -135,6 +137,17 @@ def test_haar_hh_of_white_noise_is_its_variance():
     assert stats.hh.mean() == pytest.approx(1e-4, rel=0.03)
     assert stats.level.mean() == pytest.approx(0.3, abs=1e-3)
     assert stats.smooth().mean() > 0.95
+
+
+def test_a_lone_spike_is_not_smooth():
+    plane = np.zeros((64, 64))
+    plane[5, 7] = 0.3  # one glitch in a black block
+    rng = np.random.default_rng(2)
+    stats = block_stats(plane + 0.01 * rng.standard_normal((64, 64)) * (np.arange(64) >= 32)[None, :])
+    smooth = stats.smooth().reshape(4, 4)
+    assert stats.lh[0] <= 2 * stats.hh[0] and stats.hl[0] <= 2 * stats.hh[0]  # ratios pass
+    assert stats.peak[0] > 0.9 and not smooth[0, 0]
+    assert smooth[:, 2:].all()
 
 
 def test_edges_are_not_smooth_but_gradients_are():

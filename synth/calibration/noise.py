@@ -13,7 +13,8 @@ texture); it is fitted and reported, never written into a profile.
    approximation LL), the HH band's mean square (the noise; HH cancels any locally linear
    signal) and the LH / HL variances about their block means (edges and texture).
 2. A block is *smooth* when neither LH nor HL exceeds ``smooth_ratio`` x its HH (white noise
-   gives ratios near 1; for 64 coefficients ``F(63, 64) > 2`` has probability < 0.3 %).
+   gives ratios near 1; for 64 coefficients ``F(63, 64) > 2`` has probability < 0.3 %) and
+   no single HH coefficient holds half their energy (a hot pixel, a decoding glitch).
 3. :func:`binned_points`: smooth blocks grouped by level (narrow groups where blocks are
    dense, at most ``1 / bins`` wide unless that leaves fewer than ``min_blocks``): level = mean of the blocks' levels, variance =
    median of their HH mean squares over the median of ``chi^2_k / k`` (``k`` coefficients).
@@ -32,6 +33,9 @@ import numpy as np
 
 #: A smooth block's LH and HL variances stay below this multiple of its HH mean square.
 SMOOTH_RATIO = 2.0
+#: A smooth block's largest squared HH coefficient holds at most this share of their sum
+#: (white noise: about 0.15 for 64 coefficients, 0.35 for 16).
+SPIKE_SHARE = 0.5
 #: Relative standard error of a median of chi^2_k / k over ``n`` blocks: ~1.2533 sqrt(2/(k n)).
 MEDIAN_EFFICIENCY = 1.2533
 
@@ -41,28 +45,32 @@ class BlockStats:
     """Per-block statistics of one or more planes, all 1-D arrays of one length.
 
     ``level``: mean normalised value; ``hh``: mean square of the HH coefficients (noise
-    variance estimate); ``lh``, ``hl``: variances of LH and HL about their block means.
-    ``coefficients``: HH coefficients per block.
+    variance estimate); ``lh``, ``hl``: variances of LH and HL about their block means;
+    ``peak``: the largest squared HH coefficient's share of their sum (one hot pixel or
+    decoding glitch in a flat block puts the same energy in every band, so the ratio test
+    alone would pass it). ``coefficients``: HH coefficients per block.
     """
 
     level: np.ndarray
     hh: np.ndarray
     lh: np.ndarray
     hl: np.ndarray
+    peak: np.ndarray
     coefficients: int
 
     def smooth(self, ratio: float = SMOOTH_RATIO) -> np.ndarray:
-        """Boolean mask of the smooth, non-constant blocks."""
-        return (self.hh > 0) & (self.lh <= ratio * self.hh) & (self.hl <= ratio * self.hh)
+        """Boolean mask of the smooth, non-constant blocks without a lone spike."""
+        return ((self.hh > 0) & (self.lh <= ratio * self.hh) & (self.hl <= ratio * self.hh)
+                & (self.peak <= SPIKE_SHARE))
 
     @staticmethod
     def concatenate(parts: Sequence["BlockStats"]) -> "BlockStats":
         if not parts:
-            return BlockStats(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0), 0)
+            return BlockStats(*(np.zeros(0) for _ in range(5)), coefficients=0)
         ks = {p.coefficients for p in parts}
         if len(ks) != 1:
             raise ValueError("block statistics of different block sizes cannot be pooled")
-        cat = [np.concatenate([getattr(p, k) for p in parts]) for k in ("level", "hh", "lh", "hl")]
+        cat = [np.concatenate([getattr(p, k) for p in parts]) for k in ("level", "hh", "lh", "hl", "peak")]
         return BlockStats(*cat, coefficients=ks.pop())
 
 
@@ -86,8 +94,11 @@ def block_stats(plane: np.ndarray, block: int = 8) -> BlockStats:
     def blocks(band: np.ndarray) -> np.ndarray:
         return band.reshape(nby, block, nbx, block).transpose(0, 2, 1, 3).reshape(nby * nbx, -1)
 
-    return BlockStats(level=blocks(ll).mean(axis=1), hh=(blocks(hh) ** 2).mean(axis=1),
-                      lh=blocks(lh).var(axis=1), hl=blocks(hl).var(axis=1),
+    hh2 = blocks(hh) ** 2
+    total = hh2.sum(axis=1)
+    peak = np.where(total > 0, hh2.max(axis=1) / np.maximum(total, 1e-300), 1.0)
+    return BlockStats(level=blocks(ll).mean(axis=1), hh=hh2.mean(axis=1),
+                      lh=blocks(lh).var(axis=1), hl=blocks(hl).var(axis=1), peak=peak,
                       coefficients=block * block)
 
 

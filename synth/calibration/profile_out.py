@@ -76,12 +76,24 @@ def file_fields(images: Sequence[RawImage], base_data: Mapping[str, Any]) -> dic
     matrices = [im.color_matrix for im in images if im.color_matrix is not None]
     if matrices:
         cm = np.median(np.asarray(matrices), axis=0)
-        if abs(np.linalg.det(cm.reshape(3, 3))) > 1e-9:
+        if usable_matrix(cm, base_data):
             out["color_matrix"] = {"value": [round(float(v), 4) for v in cm], "files": len(matrices),
                                    "residual": 0.0,
                                    "source": f"{ESTIMATED_PREFIX}: LibRaw rgb_xyz_matrix (XYZ -> "
                                              f"camera) of {len(matrices)} files"}
     return out
+
+
+def usable_matrix(cm: np.ndarray, base_data: Mapping[str, Any]) -> bool:
+    """Whether a file's colour matrix gives the model a physical colour response with the
+    base's green QE (else the base's matrix stays: the model cannot use negative QE)."""
+    from ..profiles import colour_response_from_matrix
+
+    if abs(np.linalg.det(cm.reshape(3, 3))) < 1e-9 or "colour_response" in base_data:
+        return False
+    qe_green = (base_data.get("quantum_efficiency_green") or {}).get("value", 0.38)
+    qe = colour_response_from_matrix(cm, float(qe_green))
+    return bool((qe >= -1e-9).all() and (qe <= 1).all())
 
 
 def iso_field(base_data: Mapping[str, Any], isos: Sequence[float], n: int) -> dict | None:
@@ -165,9 +177,12 @@ def write_profile(path: str | os.PathLike, data: Mapping[str, Any]) -> Path:
     text = ("# Written by synth calibrate. Fields with 'files' and 'residual' were estimated\n"
             "# from the raw files; the rest come from the base profile with their sources.\n")
     text += yaml.safe_dump(dict(data), sort_keys=False, width=100, allow_unicode=True)
-    atomic_write_bytes(path, text.encode())
+    check = path.with_name(f".{path.name}.check.yaml")
+    atomic_write_bytes(check, text.encode())
     try:
-        load_profile(path)
+        load_profile(check)
     except InputError as exc:
-        raise InputError(f"{path}: the calibrated profile does not load ({exc})") from None
+        check.unlink()
+        raise InputError(f"{path}: the calibrated profile would not load ({exc}); not written") from None
+    os.replace(check, path)
     return path

@@ -22,6 +22,8 @@ from ..profiles import CFA_PATTERNS, CHANNEL_INDEX
 
 CHANNELS = "RGB"
 CAMERA_KEYS = ("iso", "exposure_time_s", "f_number", "focal_length_mm")
+#: More raw values than this share above the white level means corrupt image data.
+MAX_ABOVE_WHITE = 0.001
 
 
 @dataclass
@@ -154,6 +156,10 @@ def read_raw_image(path: str | os.PathLike) -> RawImage:
         raise InputError(f"{path}: impossible black / white levels {black:g} / {white:g}")
     if mosaic.ndim != 2 or min(mosaic.shape) < 4:
         raise InputError(f"{path}: the raw image is empty")
+    above = float((mosaic > white).mean())
+    if above > MAX_ABOVE_WHITE:
+        raise InputError(f"{path}: {100 * above:.1f} % of its raw values exceed its white level "
+                         f"{white:g}; the image data is corrupt (a truncated file?)")
     exif = read_exif(path)
     camera = {k: exif.get(k) or other[k] for k in CAMERA_KEYS}
     return RawImage(path=path, mosaic=mosaic, cfa_pattern=pattern, black_level=black,

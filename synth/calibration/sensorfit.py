@@ -48,12 +48,16 @@ class IsoCurves:
     files: list[str]
     span: float
     curves: dict[str, NoiseCurve] = field(default_factory=dict)
+    unreliable: dict[str, NoiseCurve] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"iso": self.iso, "files": len(self.files), "span": self.span,
-                "curves": {c: v.to_dict() for c, v in self.curves.items()},
-                "problems": list(self.problems)}
+        out = {"iso": self.iso, "files": len(self.files), "span": self.span,
+               "curves": {c: v.to_dict() for c, v in self.curves.items()},
+               "problems": list(self.problems)}
+        if self.unreliable:
+            out["unreliable"] = {c: v.to_dict() for c, v in self.unreliable.items()}
+        return out
 
 
 def image_block_stats(image: RawImage, block: int = 8) -> dict[int, BlockStats]:
@@ -73,7 +77,8 @@ def iso_noise_curves(images: Iterable[RawImage], *, block: int = 8, min_blocks: 
 
     Files without an ISO are left out with a sentence naming them; so is a channel or an
     ISO without enough smooth area (:data:`MIN_SMOOTH_BLOCKS` smooth blocks and
-    :data:`MIN_POINTS` points).
+    :data:`MIN_POINTS` points). A curve whose residual exceeds :data:`MAX_RESIDUAL` goes
+    to ``unreliable``, reported, and not into the sensor fit.
     """
     problems: list[str] = []
     groups: dict[float, list[tuple[RawImage, dict[int, BlockStats]]]] = defaultdict(list)
@@ -107,13 +112,14 @@ def iso_noise_curves(images: Iterable[RawImage], *, block: int = 8, min_blocks: 
                 continue
             curve = fit_noise_curve(points, lo=lo, hi=1.0, step=1.0 / entry.span,
                                     files=len(members), quadratic=quadratic)
-            if curve is not None:
+            if curve is not None and curve.residual > MAX_RESIDUAL:
+                entry.unreliable[letter] = curve
+                entry.problems.append(
+                    f"ISO {iso:g} {letter}: the fit's residual is {curve.residual:.3g} (over "
+                    f"{MAX_RESIDUAL}); the smooth blocks are not dominated by sensor noise "
+                    f"(texture, render noise, processing): left out of the profile")
+            elif curve is not None:
                 entry.curves[letter] = curve
-                if curve.residual > MAX_RESIDUAL:
-                    entry.problems.append(
-                        f"ISO {iso:g} {letter}: the fit's residual is {curve.residual:.2f} (over "
-                        f"{MAX_RESIDUAL}); the smooth blocks are not dominated by sensor noise "
-                        f"(texture, render noise, processing), so this estimate is unreliable")
         problems += entry.problems
         out[iso] = entry
     return out, problems
