@@ -280,7 +280,7 @@ def compare_stats(a: Sequence[ItemStats], b: Sequence[ItemStats], *, min_images:
     curves_a, curves_b = noise_curves(a, min_images), noise_curves(b, min_images)
     dist, how = noise_distance(curves_a, curves_b)
     panels["noise"] = panel(dist, how, {
-        side: {iso: {c: {"S": v.S, "O": v.O, "x_range": v.x_range, "blocks": v.blocks,
+        side: {iso: {c: {"S": v.S, "O": v.O, "P": v.P, "x_range": v.x_range, "blocks": v.blocks,
                          "files": v.files, "points": v.points} for c, v in curves.items()}
                for iso, curves in cs.items()} for side, cs in (("a", curves_a), ("b", curves_b))},
         note=how)

@@ -37,7 +37,8 @@ def plot_noise(ax, panel: Mapping[str, Any]) -> None:
             if curve is None:
                 continue
             x = np.geomspace(max(curve["x_range"][0], 1e-4), max(curve["x_range"][1], 2e-4), 48)
-            ax.plot(x, np.sqrt(curve["S"] * x + curve["O"]), style, color=colour,
+            ax.plot(x, np.sqrt(curve["S"] * x + curve["O"] + curve.get("P", 0.0) * x * x), style,
+                    color=colour,
                     label=f"ISO {iso}" if side == "a" else None, lw=1.2)
             pts = curve["points"]
             ax.plot(pts["x"], np.sqrt(pts["variance"]), "o" if side == "a" else "x",

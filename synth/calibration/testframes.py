@@ -110,3 +110,29 @@ def write_smooth_dataset(root: str | os.PathLike, profile: SensorProfile, *, ite
     writer.finalize(ids, config={"generator": "synth.calibration.testframes",
                                  "brightness": brightness}, seed=seed)
     return Path(root)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m synth.calibration.testframes OUT``: the test fixtures of the README.
+
+    ``OUT/a`` and the 1.6 x brighter ``OUT/b`` (``synth compare``, docs/compare-example.png)
+    and ``OUT/frames``: one 384 x 512 D3200 frame per ISO 100-6400 (``synth calibrate``).
+    """
+    import argparse
+
+    from ..profiles import load_profile
+
+    ap = argparse.ArgumentParser(description=main.__doc__.split("\n")[0])
+    ap.add_argument("out", type=Path)
+    args = ap.parse_args(argv)
+    profile = load_profile("nikon-d3200")
+    write_smooth_dataset(args.out / "a", profile, seed=5)
+    write_smooth_dataset(args.out / "b", profile, seed=5, brightness=1.6)
+    write_smooth_frames(args.out / "frames", profile, (100, 200, 400, 800, 1600, 3200, 6400),
+                        seed=3)
+    print(f"wrote {args.out / 'a'}, {args.out / 'b'} and {args.out / 'frames'}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
