@@ -8,8 +8,14 @@ import numpy as np
 import pytest
 
 from synth.calibration.calibrate import calibrate
-from synth.calibration.noise import (BlockStats, binned_points, block_stats, clipped_moments,
-                                     fit_noise_curve, rounded_floor_moments)
+from synth.calibration.noise import (
+    BlockStats,
+    binned_points,
+    block_stats,
+    clipped_moments,
+    fit_noise_curve,
+    rounded_floor_moments,
+)
 from synth.calibration.testframes import write_smooth_frames
 from synth.cli import main as synth_main
 from synth.dng import read_noise_profile
@@ -152,7 +158,7 @@ def test_a_lone_spike_is_not_smooth():
 
 def test_edges_are_not_smooth_but_gradients_are():
     rng = np.random.default_rng(1)
-    y, x = np.mgrid[0:256, 0:256]
+    x = np.mgrid[0:256, 0:256][1]
     plane = 0.1 + 0.001 * x + 0.01 * rng.standard_normal((256, 256))  # a linear gradient
     plane[:, 137:] += 0.1  # a step edge inside block column 8 (plane columns 128..143)
     smooth = block_stats(plane).smooth().reshape(16, 16)

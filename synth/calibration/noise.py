@@ -26,8 +26,8 @@ texture); it is fitted and reported, never written into a profile.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Sequence
 
 import numpy as np
 
@@ -64,7 +64,7 @@ class BlockStats:
                 & (self.peak <= SPIKE_SHARE))
 
     @staticmethod
-    def concatenate(parts: Sequence["BlockStats"]) -> "BlockStats":
+    def concatenate(parts: Sequence[BlockStats]) -> BlockStats:
         if not parts:
             return BlockStats(*(np.zeros(0) for _ in range(5)), coefficients=0)
         ks = {p.coefficients for p in parts}

@@ -16,8 +16,9 @@ import copy
 import math
 import os
 import re
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -62,12 +63,12 @@ def file_fields(images: Sequence[RawImage], base_data: Mapping[str, Any]) -> dic
         out["cfa_pattern"] = {"value": first.cfa_pattern, "files": n, "residual": 0.0,
                               "source": f"{ESTIMATED_PREFIX}: LibRaw raw_pattern of {n} files"}
     blacks, whites = [im.black_level for im in images], [im.white_level for im in images]
-    black, white = int(round(float(np.median(blacks)))), int(round(float(np.median(whites))))
+    black, white = round(float(np.median(blacks))), round(float(np.median(whites)))
     out["black_level_dn"] = {"value": black, "files": n, "residual": spread(blacks),
                              "source": f"{ESTIMATED_PREFIX}: median LibRaw black level of {n} files"}
     out["white_level_dn"] = {"value": white, "files": n, "residual": spread(whites),
                              "source": f"{ESTIMATED_PREFIX}: median LibRaw white level of {n} files"}
-    bits = max(8, min(16, int(math.ceil(math.log2(white + 1)))))
+    bits = max(8, min(16, math.ceil(math.log2(white + 1))))
     base_bits = (base_data.get("adc_bits") or {}).get("value")
     if not isinstance(base_bits, int) or base_bits < bits:
         out["adc_bits"] = {"value": bits, "files": n, "residual": 0.0,

@@ -97,7 +97,7 @@ def read_exif(path: str) -> dict[str, Any]:
     try:
         with open(path, "rb") as fh:
             tags = exifread.process_file(fh, details=False, extract_thumbnail=False)
-    except Exception:  # exifread raises many kinds on garbage input
+    except Exception:  # noqa: BLE001 - exifread raises many kinds on garbage input
         return {}
     names = {"iso": ("EXIF ISOSpeedRatings", "EXIF PhotographicSensitivity", "Image ISOSpeedRatings"),
              "exposure_time_s": ("EXIF ExposureTime", "Image ExposureTime"),

@@ -11,8 +11,8 @@ identity, so the truth of every frame travels with it.
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -79,7 +79,7 @@ def write_smooth_dataset(root: str | os.PathLike, profile: SensorProfile, *, ite
 
     model = SensorModel(profile)
     layout = np.random.default_rng(seed)
-    noise = np.random.default_rng([seed, int(round(brightness * 1000))])
+    noise = np.random.default_rng([seed, round(brightness * 1000)])
     writer = DatasetWriter(root)
     height, width = size
     level = smooth_field(height, width, brightness=brightness, top=0.5)
