@@ -72,11 +72,13 @@ def inside(root: Path, rel: Any, where: str) -> Path:
     return path
 
 
-def read_dataset(root: str | os.PathLike) -> list[Item]:
+def read_dataset(root: str | os.PathLike, report: Callable[[str], None] = lambda s: None
+                 ) -> list[Item]:
     """The items of a canonical dataset (``manifest.json`` ids, ``meta/ID.json`` each).
 
     This is the one place that reads the dataset format here (meta files only), so that it
-    can follow the shared format package. Bad items raise with the file named.
+    can follow the shared format package. An unreadable manifest raises; an item whose
+    meta file is bad is reported (one sentence naming the file) and skipped.
     """
     root = Path(root)
     try:
@@ -91,20 +93,24 @@ def read_dataset(root: str | os.PathLike) -> list[Item]:
         meta_path = root / "meta" / f"{item_id}.json"
         try:
             meta = json.loads(meta_path.read_text())
-        except (OSError, ValueError) as exc:
-            raise InputError(f"{meta_path}: cannot read the meta file ({exc})") from None
-        objects = [(str(o.get("class")), [float(v) for v in o.get("box", [])])
-                   for o in meta.get("objects") or [] if len(o.get("box", [])) == 4]
+            if not isinstance(meta, dict):
+                raise ValueError("not a JSON object")
+            objects = [(str(o.get("class")), [float(v) for v in o.get("box", [])])
+                       for o in meta.get("objects") or [] if len(o.get("box", [])) == 4]
+        except (OSError, ValueError, TypeError, AttributeError) as exc:
+            report(f"skipped: {meta_path}: cannot read the meta file ({exc})")
+            continue
         items.append(Item(name=item_id, raw_path=inside(root, meta.get("raw_file"), str(meta_path)),
                           meta=meta, objects=objects, labelled=True))
     return items
 
 
-def read_source(path: str | os.PathLike) -> list[Item]:
+def read_source(path: str | os.PathLike, report: Callable[[str], None] = lambda s: None
+                ) -> list[Item]:
     """A dataset folder, a folder of raw files (sorted, not recursive) or one raw file."""
     path = Path(path)
     if path.is_dir() and (path / "manifest.json").is_file():
-        return read_dataset(path)
+        return read_dataset(path, report)
     if path.is_dir():
         files = sorted(p for p in path.iterdir() if p.suffix.lower() in RAW_EXTENSIONS and p.is_file())
         if not files:
@@ -316,7 +322,7 @@ def compare(a: str | os.PathLike, b: str | os.PathLike, out: str | os.PathLike, 
 
     stats = {}
     for side, src in (("a", a), ("b", b)):
-        stats[side] = collect(read_source(src), report, block)
+        stats[side] = collect(read_source(src, report), report, block)
         if not stats[side]:
             raise InputError(f"{src}: none of its images could be read")
     result = {"format": COMPARE_FORMAT, "a": {"source": str(a), "images": len(stats["a"])},

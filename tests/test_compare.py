@@ -84,3 +84,17 @@ def test_paths_in_meta_files_never_escape(fixtures, tmp_path):
     meta_path.write_text(json.dumps(meta))
     with pytest.raises(InputError, match="outside the dataset folder"):
         read_source(evil)
+
+
+def test_bad_item_is_reported_and_skipped(fixtures, tmp_path):
+    import shutil
+
+    _, a, _ = fixtures
+    broken = tmp_path / "broken"
+    shutil.copytree(a, broken)
+    (broken / "meta" / "000001.json").write_text("{not json")
+    (broken / "raw" / "000002.dng").write_bytes(b"garbage")
+    messages = []
+    result = compare(broken, a, tmp_path / "o", plot=False, report=messages.append)
+    assert result["a"]["images"] == 4
+    assert any("000001.json" in m for m in messages) and any("000002.dng" in m for m in messages)
