@@ -94,7 +94,7 @@ def read_dataset(root: str | os.PathLike, report: Callable[[str], None] = lambda
         try:
             meta = json.loads(meta_path.read_text())
             if not isinstance(meta, dict):
-                raise ValueError("not a JSON object")
+                raise TypeError("not a JSON object")
             objects = [(str(o.get("class")), [float(v) for v in o.get("box", [])])
                        for o in meta.get("objects") or [] if len(o.get("box", [])) == 4]
         except (OSError, ValueError, TypeError, AttributeError) as exc:
