@@ -181,7 +181,7 @@ def bench_raw_vs_rgb_path(path: Path, backbone: str, repeats: int, device) -> di
     from detector.data.camera import camera_vector
     from detector.data.rawio import downsample_raw_file
     from detector.engine.predict import fit_crop
-    from detector.rawmeta import read_raw_metadata
+    from rawsight_format.rawmeta import read_raw_metadata
 
     raw_model = _build("raw-cam", backbone, device).eval()
     rgb_model = _build("rgb", backbone, device).eval()

@@ -226,7 +226,7 @@ def _read_planes(path: Path, channel: str) -> tuple[np.ndarray, float]:
     """The sites of one colour of a DNG (rawpy) as float64, and the file's black level."""
     import rawpy
 
-    from detector.rawmeta import cfa_pattern_string
+    from rawsight_format.rawmeta import cfa_pattern_string
 
     try:
         with rawpy.imread(str(path)) as raw:

@@ -71,7 +71,7 @@ def test_layout_manifest_and_meta_follow_the_format(dataset):
 def test_dng_reads_back_bit_exactly_with_its_settings(dataset):
     import rawpy
 
-    from detector.rawmeta import read_raw_metadata
+    from rawsight_format.rawmeta import read_raw_metadata
 
     root, ids, mosaics = dataset
     with rawpy.imread(str(root / "raw" / "000002.dng")) as raw:

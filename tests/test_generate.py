@@ -79,7 +79,7 @@ def test_clean_run_is_a_complete_dataset(clean):
     from pycocotools.coco import COCO
 
     from detector.data.canonical import read_manifest
-    from detector.rawmeta import read_raw_metadata
+    from rawsight_format.rawmeta import read_raw_metadata
 
     m = read_manifest(clean)
     assert m["ids"] == ["000000", "000001"] and m["seed"] == 5

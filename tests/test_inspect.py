@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from detector.cli import main as detector_main
-from detector.rawmeta import read_raw_metadata
+from rawsight_format.rawmeta import read_raw_metadata
 from synth.dng import write_dng
 
 

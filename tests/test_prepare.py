@@ -18,7 +18,7 @@ from detector.data.prepare import prepare_pascalraw, split_ids
 from detector.data.rawio import downsample_raw_file, read_raw_mosaic
 from detector.data.voc import parse_voc, read_voc, voc_xml
 from detector.errors import InputError
-from detector.rawmeta import read_raw_metadata
+from rawsight_format.rawmeta import read_raw_metadata
 from synth.dng import write_dng
 
 GOOD = ("2014_000001", "2014_000061", "2014_000111")

@@ -302,7 +302,7 @@ def test_centre_weighted_metering_favours_the_centre():
 def test_dng_round_trip_through_rawpy_and_detector_inspect(tmp_path):
     import rawpy
 
-    from detector.rawmeta import read_raw_metadata
+    from rawsight_format.rawmeta import read_raw_metadata
     from synth.dng import write_dng
 
     model = model_of("nikon-d3200")

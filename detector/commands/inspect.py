@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from ..rawmeta import read_raw_metadata
+from rawsight_format.rawmeta import read_raw_metadata
 
 TABLE_COLUMNS = (
     ("file", 28), ("make", 10), ("model", 22), ("iso", 6), ("exposure", 10),

@@ -18,7 +18,7 @@ from typing import Iterable, Literal, Mapping, Sequence
 import numpy as np
 
 from ..errors import InputError
-from ..rawmeta import CAMERA_KEYS
+from rawsight_format.rawmeta import CAMERA_KEYS
 
 FillPolicy = Literal["error", "median"]
 

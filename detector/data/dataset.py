@@ -31,7 +31,7 @@ import torch
 from torch.utils.data import ConcatDataset, Dataset
 
 from ..errors import InputError
-from ..rawmeta import CAMERA_KEYS
+from rawsight_format.rawmeta import CAMERA_KEYS
 from . import CATEGORY_IDS
 from .bayer import pack_rggb
 from .camera import FillPolicy, camera_vector

@@ -13,7 +13,7 @@ Output: a canonical dataset (``docs/dataset-format.md``), one item per NEF:
 black; ``meta`` black_level 0, white_level = file white - black), ``annotations/ID.xml``
 (same boxes, size set to the mosaic's; scaled if the XML's size differs from it),
 ``rgb/ID.png`` (the JPG resized to the mosaic's size, not rotated), ``meta/ID.json`` (the
-four camera settings via :mod:`detector.rawmeta`), then ``coco.json``, ``manifest.json``,
+four camera settings via :mod:`rawsight_format.rawmeta`), then ``coco.json``, ``manifest.json``,
 ``splits/train.txt`` + ``splits/test.txt`` (80/20, seeded), ``splits/imagesets_NAME.txt``
 and ``prepare-report.json``.
 

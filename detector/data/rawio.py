@@ -2,7 +2,7 @@
 down-sampling of a raw file: the one path both ``detector prepare`` and ``detector
 predict`` use, so a model sees the same numbers at training and at inference.
 
-Decoding is LibRaw's (rawpy); the camera settings come from :mod:`detector.rawmeta`.
+Decoding is LibRaw's (rawpy); the camera settings come from :mod:`rawsight_format.rawmeta`.
 Raw data stays in sensor orientation (LibRaw's ``raw_image_visible``), never EXIF-rotated.
 """
 
@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import InputError
-from ..rawmeta import CAMERA_KEYS, cfa_pattern_string, read_raw_metadata
+from rawsight_format.rawmeta import CAMERA_KEYS, cfa_pattern_string, read_raw_metadata
 from .bayer import PAPER_CROP, PATTERNS, downsample_bayer, rggb_crop
 
 

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..rawmeta import CAMERA_KEYS
+from rawsight_format.rawmeta import CAMERA_KEYS
 from . import CATEGORIES
 
 SIZE_BUCKETS = (("small", 0.0, 32.0 ** 2), ("medium", 32.0 ** 2, 96.0 ** 2),

@@ -37,7 +37,7 @@ import numpy as np
 
 from ..data import CATEGORIES
 from ..errors import InputError
-from ..rawmeta import CAMERA_KEYS
+from rawsight_format.rawmeta import CAMERA_KEYS
 
 #: Default bin edges of each camera setting (values in the setting's own unit).
 DEFAULT_BINS: dict[str, tuple[float, ...]] = {

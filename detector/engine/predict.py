@@ -105,7 +105,7 @@ def raw_file_item(path: str | os.PathLike, representation: str, *, factor: int =
     """A raw camera file, down-sampled like ``detector prepare``, ready for a raw model."""
     from ..data.bayer import PAPER_CROP
     from ..data.rawio import downsample_raw_file, read_raw_mosaic
-    from ..rawmeta import read_raw_metadata
+    from rawsight_format.rawmeta import read_raw_metadata
 
     path = os.fspath(path)
     if factor == 1:

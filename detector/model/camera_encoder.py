@@ -1,6 +1,6 @@
 """The camera branch of the paper's model: four camera settings -> a per-channel gate.
 
-Shapes: ``cameras`` is ``B x 4`` in PHYSICAL units, order :data:`detector.rawmeta.CAMERA_KEYS`
+Shapes: ``cameras`` is ``B x 4`` in PHYSICAL units, order :data:`rawsight_format.rawmeta.CAMERA_KEYS`
 (``iso``, ``exposure_time_s`` in seconds, ``f_number``, ``focal_length_mm``). The encoder
 normalises them itself (log space, then the training split's :class:`CameraStats`, held as
 buffers so a checkpoint is self-contained) and returns ``scale`` ``B x C`` and ``shift``
