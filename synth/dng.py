@@ -5,18 +5,20 @@ Pillow's TIFF writer (a well-kept library) writes the IFDs: IFD0 carries the DNG
 UniqueCameraModel, NoiseProfile) and the
 EXIF sub-IFD (tag 34665) carries ISOSpeedRatings, ExposureTime, FNumber and FocalLength,
 where LibRaw looks for them (``raw.other.iso_speed`` stays 0 when ISO sits in IFD0).
-The write is atomic: a temporary name in the same folder, then ``os.replace``.
+The write is atomic (:mod:`rawsight_format.atomic`).
 """
 
 from __future__ import annotations
 
 import os
-import tempfile
 from fractions import Fraction
 from pathlib import Path
 from typing import Literal, Sequence
 
 import numpy as np
+
+from rawsight_format.atomic import atomic_path
+from rawsight_format.camera import parse_camera_value
 
 from .errors import InputError
 
@@ -125,10 +127,10 @@ def write_dng(
     if not 0 <= black_level < white_level <= 65535:
         raise InputError(f"{path}: need 0 <= black_level < white_level <= 65535, "
                          f"got {black_level}, {white_level}")
-    for name, v in (("iso", iso), ("exposure_time_s", exposure_time_s),
-                    ("f_number", f_number), ("focal_length_mm", focal_length_mm)):
-        if not (isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v) and v > 0):
-            raise InputError(f"{path}: {name} must be a positive finite number, got {v!r}")
+    iso, exposure_time_s, f_number, focal_length_mm = (
+        parse_camera_value(v, name, str(path)) for name, v in (
+            ("iso", iso), ("exposure_time_s", exposure_time_s), ("f_number", f_number),
+            ("focal_length_mm", focal_length_mm)))
     cm = list(color_matrix) if color_matrix is not None else [1, 0, 0, 0, 1, 0, 0, 0, 1]
     if len(cm) != 9 or len(as_shot_neutral) != 3:
         raise InputError(f"{path}: color_matrix needs 9 numbers and as_shot_neutral 3")
@@ -175,16 +177,8 @@ def write_dng(
     put(TAG_EXIF_IFD, exif, T.LONG)
 
     image = Image.fromarray(np.ascontiguousarray(mosaic), mode=None)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         image.save(tmp, format="TIFF", tiffinfo=ifd)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 

@@ -94,7 +94,8 @@ def write_flatfield(profile: SensorProfile, iso: float, out_dir: str | os.PathLi
     """
     from tqdm import tqdm
 
-    from .dataset import atomic_write_json
+    from rawsight_format.jsonio import write_json
+
     from .dng import write_dng
     from .generate import capture_noise_profile, dng_identity
     from .photosites import parse_photosites, resolve_photosites
@@ -195,7 +196,7 @@ def write_flatfield(profile: SensorProfile, iso: float, out_dir: str | os.PathLi
         "dark_frames": dark,
         "levels": level_records,
     }
-    atomic_write_json(out / "flatfield.json", record)
+    write_json(out / "flatfield.json", record)
     return record
 
 
@@ -260,7 +261,7 @@ def analyse_flatfield(out_dir: str | os.PathLike, *, channel: str = "G",
     ``quantum_efficiency``, per-level ``mean_dn`` / ``variance_dn2``, and the nominal
     values of ``flatfield.json`` beside them.
     """
-    from .dataset import atomic_write_json
+    from rawsight_format.jsonio import write_json
 
     root = Path(out_dir)
     try:
@@ -339,7 +340,7 @@ def analyse_flatfield(out_dir: str | os.PathLike, *, channel: str = "G",
         "iso": record["iso"],
         "sensor": record["sensor"]["name"],
     }
-    atomic_write_json(root / "analysis.json", result)
+    write_json(root / "analysis.json", result)
     if plot:
         plot_photon_transfer(result, root / "photon_transfer.png")
     return result
@@ -354,7 +355,7 @@ def plot_photon_transfer(result: Mapping[str, Any], path: str | os.PathLike) -> 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .dataset import atomic_write_bytes
+    from rawsight_format.atomic import atomic_write_bytes
 
     levels = result["levels"]
     mu = np.array([lv["mean_dn"] for lv in levels]) - result["dark_mean_dn"]

@@ -35,7 +35,10 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .dataset import DatasetWriter, atomic_write_json, json_bytes, rawsight_version
+from rawsight_format.jsonio import json_bytes, write_json
+from rawsight_format.version import rawsight_version
+
+from .dataset import DatasetWriter
 from .errors import InputError
 from .exposure import (ExposureRule, check_rule_against_profile, choose_exposure,
                        incident_equivalent_luminance, meter_luminance, parse_exposure_config,
@@ -477,7 +480,7 @@ def prepare_folder(out: Path, state: Mapping[str, Any], *, force: bool, n: int,
         writer.remove_partial(i)
     writer.clean_temporaries()
     try:
-        atomic_write_json(state_path, dict(state))
+        write_json(state_path, dict(state))
     except OSError as exc:
         raise InputError(f"{out}: cannot write to the output folder ({exc.strerror or exc})") from None
     return writer

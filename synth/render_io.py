@@ -5,12 +5,13 @@ every file written atomically (temporary name, then rename)."""
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from rawsight_format.atomic import atomic_path, atomic_write_bytes
 
 from .units import K_LUMINANCE, RADIANCE_UNIT, luminance_cd_m2
 
@@ -18,13 +19,6 @@ if TYPE_CHECKING:
     from .render import RenderResult
 
 CLASS_COLOURS = {"car": (255, 80, 60), "person": (60, 230, 90), "bicycle": (70, 160, 255)}
-
-
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-    os.replace(tmp, path)
 
 
 def write_exr(path: str | Path, rgb: np.ndarray, attributes: Mapping[str, str] | None = None) -> Path:
@@ -38,10 +32,8 @@ def write_exr(path: str | Path, rgb: np.ndarray, attributes: Mapping[str, str] |
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
     for k, v in (attributes or {}).items():
         header[k] = str(v)
-    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}.exr")
-    with OpenEXR.File(header, {"RGB": rgb}) as f:
+    with atomic_path(path, suffix=".tmp.exr") as tmp, OpenEXR.File(header, {"RGB": rgb}) as f:
         f.write(str(tmp))
-    os.replace(tmp, path)
     return path
 
 
@@ -117,18 +109,18 @@ def write_render(result: RenderResult, scene, out_dir) -> dict[str, Path]:
               {"rawsight_radiance_unit": RADIANCE_UNIT, "rawsight_seed": str(scene.seed)})
     buf = io.BytesIO()
     Image.fromarray(np.ascontiguousarray(result.instances.astype(np.uint16))).save(buf, format="PNG")
-    _atomic_write_bytes(paths["instances.png"], buf.getvalue())
+    atomic_write_bytes(paths["instances.png"], buf.getvalue())
     h, w = result.instances.shape
     doc = scene.to_dict()
     doc["summary"] = scene.summary()
     doc["render"] = result.stats
-    _atomic_write_bytes(paths["scene.json"], (json.dumps(doc, indent=1) + "\n").encode())
+    atomic_write_bytes(paths["scene.json"], (json.dumps(doc, indent=1) + "\n").encode())
     lab = {"width": w, "height": h,
            "box_format": "[x1, y1, x2, y2] pixel-edge coordinates, x2/y2 exclusive "
                          "(docs/dataset-format.md)",
            "labels": result.labels}
-    _atomic_write_bytes(paths["labels.json"], (json.dumps(lab, indent=1) + "\n").encode())
+    atomic_write_bytes(paths["labels.json"], (json.dumps(lab, indent=1) + "\n").encode())
     buf = io.BytesIO()
     draw_boxes(tonemap_preview(result.radiance), result.labels).save(buf, format="PNG")
-    _atomic_write_bytes(paths["preview.png"], buf.getvalue())
+    atomic_write_bytes(paths["preview.png"], buf.getvalue())
     return paths

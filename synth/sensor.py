@@ -54,6 +54,8 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
+from rawsight_format.camera import CameraSettings  # noqa: F401  (the shared camera type)
+
 from . import units
 from .errors import InputError
 from .profiles import (  # noqa: F401
@@ -91,30 +93,6 @@ def cfa_channel_map(pattern: str, height: int, width: int) -> np.ndarray:
     """``H x W`` channel index (0 R, 1 G, 2 B) of every site of a mosaic."""
     ch = cfa_channels(pattern)
     return np.tile(ch, ((height + 1) // 2, (width + 1) // 2))[:height, :width]
-
-
-# --------------------------------------------------------------------------- camera settings
-
-
-@dataclass(frozen=True)
-class CameraSettings:
-    """The four settings of the shared camera schema (``detector inspect --json``)."""
-
-    iso: float
-    exposure_time_s: float
-    f_number: float
-    focal_length_mm: float
-
-    def __post_init__(self):
-        for key in ("iso", "exposure_time_s", "f_number", "focal_length_mm"):
-            v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
-                    or not math.isfinite(v) or v <= 0:
-                raise InputError(f"{key} must be a positive finite number, got {v!r}")
-
-    def to_dict(self) -> dict[str, float]:
-        return {"iso": float(self.iso), "exposure_time_s": float(self.exposure_time_s),
-                "f_number": float(self.f_number), "focal_length_mm": float(self.focal_length_mm)}
 
 
 @dataclass

@@ -21,21 +21,23 @@ dataset does not depend on which other values are in the sweep.
 
 from __future__ import annotations
 
-import math
 import os
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
-from .dataset import DatasetWriter, atomic_write_json
+from rawsight_format.camera import CAMERA_KEYS, parse_camera_value
+from rawsight_format.jsonio import write_json
+
+from .dataset import DatasetWriter
 from .errors import InputError
 from .generate import (Job, _limit_threads, _renderer, capture_item, check_output_folder,
                        import_ray, item_id, prepare_folder, run_tasks, sample_item_scene,
                        write_capture, STATE_FILE)
 from .sensor import SensorModel
 
-SWEEP_PARAMS = ("iso", "exposure_time_s", "f_number", "focal_length_mm")
+SWEEP_PARAMS = CAMERA_KEYS
 SWEEP_FILE = "sweep.json"
 
 
@@ -46,20 +48,8 @@ def parse_values(text: str | Sequence[float], param: str) -> tuple[float, ...]:
     (0.01, 0.02)
     """
     items = text.split(",") if isinstance(text, str) else list(text)
-    out = []
-    for item in items:
-        s = str(item).strip()
-        try:
-            if "/" in s:
-                a, b = s.split("/", 1)
-                v = float(a) / float(b)
-            else:
-                v = float(s)
-        except (ValueError, ZeroDivisionError):
-            raise InputError(f"--values: {s!r} is not a number") from None
-        if not math.isfinite(v) or v <= 0:
-            raise InputError(f"--values: {param} values must be positive numbers, got {s!r}")
-        out.append(v)
+    out = [parse_camera_value(item.strip() if isinstance(item, str) else item, param, "--values")
+           for item in items if not (isinstance(item, str) and not item.strip())]
     if not out:
         raise InputError("--values: give at least one value")
     if len(set(out)) != len(out):
@@ -264,8 +254,8 @@ def sweep(job: Job, spec: SweepSpec, out_dir: str | os.PathLike, scenes: int, *,
     for w, cfg in writers.values():
         w.finalize(ids, config=cfg, seed=job.seed)
         (w.root / STATE_FILE).unlink(missing_ok=True)
-    atomic_write_json(out / SWEEP_FILE, {"format": "rawsight-sweep", "format_version": 1,
-                                         **spec.to_dict(), "scenes": scenes, "seed": job.seed,
-                                         "datasets": result["datasets"], "config": base_config})
+    write_json(out / SWEEP_FILE, {"format": "rawsight-sweep", "format_version": 1,
+                                  **spec.to_dict(), "scenes": scenes, "seed": job.seed,
+                                  "datasets": result["datasets"], "config": base_config})
     result["complete"] = True
     return result

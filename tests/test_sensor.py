@@ -231,7 +231,7 @@ def test_bad_physical_inputs_are_clear_errors():
         model.expose(-uniform(10.0, (4, 4)), cam, rng)
     with pytest.raises(InputError, match="ISO 50 is outside the nikon-d3200 range 100..12800"):
         model.expose(uniform(10.0, (4, 4)), CameraSettings(50, 0.01, 8, 35), rng)
-    with pytest.raises(InputError, match="exposure_time_s must be a positive"):
+    with pytest.raises(InputError, match="exposure_time_s is -0.01; need a positive"):
         CameraSettings(100, -0.01, 8, 35)
     with pytest.raises(InputError, match="outside the nikon-d3200 range"):
         model.expose(uniform(10.0, (4, 4)), CameraSettings(100, 60.0, 8, 35), rng)

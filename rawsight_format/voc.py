@@ -1,4 +1,4 @@
-"""PASCAL VOC XML in PASCAL RAW's conventions, and its COCO equivalent.
+"""``annotations/ID.xml``: PASCAL VOC XML in PASCAL RAW's conventions (the one reader and writer).
 
 Coordinates (see ``docs/dataset-format.md``). Internally a box is ``[x1, y1, x2, y2]`` in
 continuous pixel coordinates: origin at the top-left corner of the top-left pixel, pixel
@@ -21,14 +21,14 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from ..errors import InputError
-from . import CATEGORIES, CATEGORY_IDS
+from .atomic import atomic_write_bytes
+from .errors import InputError
+from .schema import CATEGORY_IDS
 
 MAX_XML_BYTES = 5_000_000
 
@@ -55,6 +55,8 @@ class VocAnnotation:
     depth: int = 3
     objects: list[VocObject] = field(default_factory=list)
     folder: str | None = None
+    #: ``<source>`` children in order (``database``, ``annotation``, ``image``), if any.
+    source: dict[str, str] | None = None
 
 
 def _text(elem: ET.Element | None) -> str | None:
@@ -117,8 +119,12 @@ def parse_voc(data: bytes, where: str = "annotation", *,
         depth = int(depth_raw) if depth_raw else 3
     except ValueError:
         raise InputError(f"{where}: <depth> is {depth_raw!r}, not an integer") from None
+    source_elem = root.find("source")
+    source = ({child.tag: child.text or "" for child in source_elem}
+              if source_elem is not None else None)
     ann = VocAnnotation(filename=_text(root.find("filename")) or "", width=int(width),
-                        height=int(height), depth=depth, folder=_text(root.find("folder")))
+                        height=int(height), depth=depth, folder=_text(root.find("folder")),
+                        source=source)
     for k, obj in enumerate(root.findall("object")):
         name = (_text(obj.find("name")) or "").lower()
         what = f"{where}: object {k + 1} ({name or 'no name'})"
@@ -162,8 +168,25 @@ def read_voc(path: str | os.PathLike, *, classes: Mapping[str, int] | None = CAT
     return parse_voc(data, path, classes=classes, check_bounds=check_bounds)
 
 
+def voc_box(box: Sequence[float], where: str = "box") -> tuple[int, int, int, int]:
+    """Internal ``[x1, y1, x2, y2]`` (x2, y2 exclusive) -> VOC 1-based inclusive indices.
+
+    Edges are rounded to the nearest whole pixel.
+
+    >>> voc_box([0, 0, 10, 5])
+    (1, 1, 10, 5)
+    """
+    values = [float(v) for v in box]
+    if len(values) != 4 or not all(math.isfinite(v) for v in values):
+        raise InputError(f"{where}: box {list(box)} must be 4 finite numbers")
+    x1, y1, x2, y2 = (int(round(v)) for v in values)
+    return x1 + 1, y1 + 1, x2, y2
+
+
 def voc_xml(ann: VocAnnotation) -> bytes:
     """VOC XML bytes for ``ann`` in PASCAL RAW's convention (boxes rounded to pixels).
+
+    Tab-indented, UTF-8, no XML declaration; ``<source>`` only when ``ann.source`` is set.
 
     >>> a = VocAnnotation("x.png", 60, 40, objects=[VocObject("car", (0.0, 2.0, 10.0, 40.0))])
     >>> b = parse_voc(voc_xml(a))
@@ -173,12 +196,16 @@ def voc_xml(ann: VocAnnotation) -> bytes:
     root = ET.Element("annotation")
     ET.SubElement(root, "folder").text = ann.folder or "rawsight"
     ET.SubElement(root, "filename").text = ann.filename
+    if ann.source is not None:
+        source = ET.SubElement(root, "source")
+        for tag, text in ann.source.items():
+            ET.SubElement(source, tag).text = text
     size = ET.SubElement(root, "size")
     ET.SubElement(size, "width").text = str(int(ann.width))
     ET.SubElement(size, "height").text = str(int(ann.height))
     ET.SubElement(size, "depth").text = str(int(ann.depth))
     ET.SubElement(root, "segmented").text = "0"
-    for obj in ann.objects:
+    for k, obj in enumerate(ann.objects):
         o = ET.SubElement(root, "object")
         ET.SubElement(o, "name").text = obj.name
         ET.SubElement(o, "pose").text = obj.pose or "Unspecified"
@@ -186,68 +213,15 @@ def voc_xml(ann: VocAnnotation) -> bytes:
         ET.SubElement(o, "occluded").text = str(int(bool(obj.occluded)))
         ET.SubElement(o, "difficult").text = str(int(bool(obj.difficult)))
         bb = ET.SubElement(o, "bndbox")
-        x1, y1, x2, y2 = (int(round(v)) for v in obj.box)
-        ET.SubElement(bb, "xmin").text = str(x1 + 1)
-        ET.SubElement(bb, "ymin").text = str(y1 + 1)
-        ET.SubElement(bb, "xmax").text = str(x2)
-        ET.SubElement(bb, "ymax").text = str(y2)
+        xmin, ymin, xmax, ymax = voc_box(obj.box, f"{ann.filename}: object {k + 1}")
+        ET.SubElement(bb, "xmin").text = str(xmin)
+        ET.SubElement(bb, "ymin").text = str(ymin)
+        ET.SubElement(bb, "xmax").text = str(xmax)
+        ET.SubElement(bb, "ymax").text = str(ymax)
     ET.indent(root, space="\t")
     return ET.tostring(root, encoding="utf-8", xml_declaration=False) + b"\n"
 
 
-def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary name in the same folder."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
-
-
 def write_voc(path: str | os.PathLike, ann: VocAnnotation) -> Path:
     """Write ``ann`` as VOC XML, atomically."""
-    return write_bytes_atomic(path, voc_xml(ann))
-
-
-def coco_from_voc(ids: Sequence[str], annotations: Mapping[str, VocAnnotation],
-                  image_ids: Mapping[str, int] | None = None,
-                  rgb_files: Mapping[str, str | None] | None = None) -> dict:
-    """The ``coco.json`` of a canonical dataset from its VOC annotations.
-
-    ``image_ids`` defaults to each id's position in ``ids`` starting at 1. Boxes become
-    ``[x1, y1, w, h]``; difficult boxes carry ``ignore: 1`` and ``iscrowd: 1``.
-
-    >>> a = VocAnnotation("a.png", 60, 40, objects=[VocObject("person", (1, 2, 11, 22), True)])
-    >>> c = coco_from_voc(["a"], {"a": a})
-    >>> c["annotations"][0]["bbox"], c["annotations"][0]["iscrowd"], c["images"][0]["id"]
-    ([1.0, 2.0, 10.0, 20.0], 1, 1)
-    """
-    images, anns = [], []
-    next_ann = 1
-    for pos, item_id in enumerate(ids):
-        ann = annotations[item_id]
-        img_id = int(image_ids[item_id]) if image_ids is not None else pos + 1
-        rgb = rgb_files.get(item_id) if rgb_files is not None else f"rgb/{item_id}.png"
-        images.append({"id": img_id, "file_name": rgb or f"rgb/{item_id}.png",
-                       "width": int(ann.width), "height": int(ann.height),
-                       "rawsight_id": item_id})
-        for obj in ann.objects:
-            x1, y1, x2, y2 = (float(v) for v in obj.box)
-            w, h = x2 - x1, y2 - y1
-            entry = {"id": next_ann, "image_id": img_id, "category_id": CATEGORY_IDS[obj.name],
-                     "bbox": [x1, y1, w, h], "area": w * h, "iscrowd": int(obj.difficult)}
-            if obj.difficult:
-                entry["ignore"] = 1
-            anns.append(entry)
-            next_ann += 1
-    cats = [{"id": k, "name": v, "supercategory": "none"} for k, v in CATEGORIES.items()]
-    return {"info": {"description": "rawsight canonical dataset", "version": "1"},
-            "images": images, "annotations": anns, "categories": cats}
-
+    return atomic_write_bytes(path, voc_xml(ann))
