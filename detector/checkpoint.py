@@ -24,6 +24,9 @@ import random
 from pathlib import Path
 from typing import Any
 
+from rawsight_format.atomic import atomic_path
+from rawsight_format.version import rawsight_version
+
 from .errors import InputError
 
 FORMAT = "rawsight-checkpoint"
@@ -57,15 +60,6 @@ def restore_rng(state: dict[str, Any], numpy_rng=None) -> None:
         numpy_rng.bit_generator.state = state["numpy"]
 
 
-def _software() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("rawsight")
-    except Exception:  # not installed (running from a source tree)
-        return "unknown"
-
-
 def save_checkpoint(path: str | os.PathLike, model, *, optimizer=None, scheduler=None,
                     epoch: int = 0, iteration: int = 0, train_config: dict | None = None,
                     history: list | None = None, best: dict | None = None,
@@ -79,7 +73,7 @@ def save_checkpoint(path: str | os.PathLike, model, *, optimizer=None, scheduler
     path.parent.mkdir(parents=True, exist_ok=True)
     stats = model.camera_stats.to_dict() if model.camera_stats is not None else None
     ckpt: dict[str, Any] = {
-        "format": FORMAT, "version": VERSION, "rawsight": _software(),
+        "format": FORMAT, "version": VERSION, "rawsight": rawsight_version(),
         "model_config": dict(model.config), "camera_stats": stats,
         "state_dict": {k: v.detach().cpu() for k, v in model.state_dict().items()},
         "train_config": train_config, "epoch": int(epoch), "iteration": int(iteration),
@@ -93,13 +87,8 @@ def save_checkpoint(path: str | os.PathLike, model, *, optimizer=None, scheduler
         ckpt["rng"] = rng
     if extra:
         ckpt.update(extra)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
+    with atomic_path(path) as tmp:
         torch.save(ckpt, tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

@@ -1,5 +1,8 @@
-"""Errors that the ``detector`` command line reports as one clear sentence (exit code 2)."""
+"""Errors that the ``detector`` command line reports as one clear sentence (exit code 2).
 
+:class:`InputError` is the format package's: one type for bad input in every package.
+"""
 
-class InputError(ValueError):
-    """Bad user input: a file, a checkpoint, a dataset spec. The message names it."""
+from rawsight_format.errors import InputError
+
+__all__ = ["InputError"]

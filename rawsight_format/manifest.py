@@ -32,11 +32,12 @@ def split_ids(ids: Sequence[str], seed: int, test_fraction: float = TEST_FRACTIO
     """Seeded train/test split of ``ids`` (each list sorted); the one split rule.
 
     ``groups``: one key per id (e.g. the scene of each capture); the split is drawn over
-    the distinct groups in order of appearance and every id follows its group, so nothing
-    of one scene leaks between train and test. Without groups each id is its own group.
+    the distinct groups (sorted, so the order of ``ids`` does not matter) and every id
+    follows its group, so nothing of one scene leaks between train and test. Without
+    groups each id is its own group.
 
     >>> split_ids([f"{i:02d}" for i in range(10)], 0)["test"]
-    ['02', '04']
+    ['00', '04']
     """
     if not 0.0 <= test_fraction < 1.0:
         raise InputError(f"test fraction must be in [0, 1), got {test_fraction}")
@@ -45,7 +46,7 @@ def split_ids(ids: Sequence[str], seed: int, test_fraction: float = TEST_FRACTIO
         groups = ids
     elif len(groups) != len(ids):
         raise InputError(f"split: need one group per item id ({len(groups)} for {len(ids)})")
-    distinct = list(dict.fromkeys(groups))
+    distinct = sorted(set(groups))
     rng = np.random.default_rng([int(seed), 8020])
     order = rng.permutation(len(distinct))
     n_test = int(round(test_fraction * len(distinct)))

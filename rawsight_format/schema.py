@@ -30,11 +30,11 @@ def check_id(item_id: Any, where: str = "dataset") -> str:
     >>> check_id("../etc")
     Traceback (most recent call last):
     ...
-    rawsight_format.errors.InputError: dataset: invalid item id '../etc': ids must match [A-Za-z0-9_.-]+ (no path separators)
+    rawsight_format.errors.InputError: dataset: id '../etc' must match [A-Za-z0-9_.-]+ (no path separators)
     """
     if not isinstance(item_id, str) or not ID_RE.fullmatch(item_id) or set(item_id) == {"."}:
-        raise InputError(f"{where}: invalid item id {item_id!r}: ids must match "
-                         "[A-Za-z0-9_.-]+ (no path separators)")
+        raise InputError(f"{where}: id {item_id!r} must match [A-Za-z0-9_.-]+ "
+                         "(no path separators)")
     return item_id
 
 

@@ -1,9 +1,10 @@
 """Builders of small test datasets (importable by any test: ``from fixtures_canonical import ...``).
 
 - :func:`make_canonical_dataset`: a tiny canonical dataset (docs/dataset-format.md) as
-  ``synth generate`` or ``detector prepare`` would write it: raw (DNG uint16 with black
-  level, or float32 ``.npy`` above black), rgb PNG, VOC XML, meta JSON, coco.json,
-  manifest.json, splits. Objects are bright rectangles at even coordinates, so boxes can be
+  ``synth generate`` or ``detector prepare`` would write it, through the same writer
+  (:class:`rawsight_format.folder.DatasetFolder`): raw (DNG uint16 with black level, or
+  float32 ``.npy`` above black), rgb PNG, VOC XML, meta JSON, coco.json, manifest.json,
+  splits. Objects are bright rectangles at even coordinates, so boxes can be
   checked against the pixels.
 - :func:`make_pascalraw_tree`: a PASCAL-RAW-shaped tree: DNG files (RGGB, full 4012 x 6034)
   named ``original/raw/ID.nef`` standing in for NEFs, VOC XML in ``annotations/``, JPGs in
@@ -19,10 +20,11 @@ from typing import Sequence
 
 import numpy as np
 
-from detector.data import CATEGORIES
 from detector.data.bayer import pack_rggb
-from detector.data.canonical import write_id_list, write_json
-from detector.data.voc import VocAnnotation, VocObject, coco_from_voc, write_voc
+from rawsight_format.folder import DatasetFolder, npy_bytes, png_bytes
+from rawsight_format.manifest import write_id_list
+from rawsight_format.schema import CATEGORIES
+from rawsight_format.voc import VocAnnotation, VocObject
 from synth.dng import write_dng
 
 ISOS = (100, 200, 400, 800, 1600, 3200)
@@ -56,8 +58,9 @@ def make_canonical_dataset(root: str | Path, n: int = 4, size: tuple[int, int] =
     assert H % 2 == 0 and W % 2 == 0 and H >= 8 and W >= 8
     rng = np.random.default_rng(seed)
     ids = list(ids) if ids is not None else [f"{k:06d}" for k in range(n)]
-    annotations: dict[str, VocAnnotation] = {}
-    rgb_files: dict[str, str | None] = {}
+    if raw_format not in ("dng", "npy"):
+        raise ValueError(raw_format)
+    folder = DatasetFolder(root, raw_suffix=f".{raw_format}")
     for k, item_id in enumerate(ids):
         mosaic = rng.normal(black_level + 200, 20, (H, W))
         objects = []
@@ -78,44 +81,24 @@ def make_canonical_dataset(root: str | Path, n: int = 4, size: tuple[int, int] =
                   "f_number": F_NUMBERS[int(rng.integers(len(F_NUMBERS)))],
                   "focal_length_mm": FOCALS[int(rng.integers(len(FOCALS)))]}
         if raw_format == "dng":
-            write_dng(root / "raw" / f"{item_id}.dng", mosaic, black_level=black_level,
-                      white_level=white_level, make="rawsight", model="test", **camera)
-            raw_file, meta_black, meta_white = f"raw/{item_id}.dng", float(black_level), \
-                float(white_level)
-        elif raw_format == "npy":
-            (root / "raw").mkdir(parents=True, exist_ok=True)
-            np.save(root / "raw" / f"{item_id}.npy",
-                    mosaic.astype(np.float32) - np.float32(black_level))
-            raw_file, meta_black, meta_white = f"raw/{item_id}.npy", 0.0, \
-                float(white_level - black_level)
+            def raw(path, mosaic=mosaic, camera=camera):
+                write_dng(path, mosaic, black_level=black_level, white_level=white_level,
+                          make="rawsight", model="test", **camera)
+            meta_black, meta_white = float(black_level), float(white_level)
         else:
-            raise ValueError(raw_format)
-        rgb_file = None
-        if with_rgb:
-            from PIL import Image
-
-            (root / "rgb").mkdir(parents=True, exist_ok=True)
-            Image.fromarray(_rgb_from_mosaic(mosaic, black_level, white_level)).save(
-                root / "rgb" / f"{item_id}.png")
-            rgb_file = f"rgb/{item_id}.png"
-        rgb_files[item_id] = rgb_file
-        ann = VocAnnotation(f"{item_id}.png", W, H, 3, objects, folder=source)
-        annotations[item_id] = ann
-        write_voc(root / "annotations" / f"{item_id}.xml", ann)
-        write_json(root / "meta" / f"{item_id}.json", {
-            "id": item_id, "source": source, "raw_file": raw_file, "rgb_file": rgb_file,
-            "width": W, "height": H, "cfa_pattern": "RGGB", "black_level": meta_black,
-            "white_level": meta_white, "camera": camera, "seed": seed * 1000 + k,
-            "software": {"rawsight": "test"}})
-    write_json(root / "coco.json", coco_from_voc(ids, annotations, rgb_files=rgb_files))
+            raw = npy_bytes(mosaic.astype(np.float32) - np.float32(black_level))
+            meta_black, meta_white = 0.0, float(white_level - black_level)
+        rgb_png = (png_bytes(_rgb_from_mosaic(mosaic, black_level, white_level))
+                   if with_rgb else None)
+        folder.commit_item(
+            item_id, raw=raw, rgb_png=rgb_png,
+            annotation=VocAnnotation(f"{item_id}.png", W, H, 3, objects, folder=source),
+            meta={"source": source, "width": W, "height": H, "cfa_pattern": "RGGB",
+                  "black_level": meta_black, "white_level": meta_white, "camera": camera,
+                  "seed": seed * 1000 + k, "software": {"rawsight": "test"}})
     n_train = len(ids) - len(ids) // 4
-    write_id_list(root / "splits" / "train.txt", ids[:n_train])
-    write_id_list(root / "splits" / "test.txt", ids[n_train:])
-    write_json(root / "manifest.json", {
-        "format": "rawsight-dataset", "format_version": 1, "source": source,
-        "count": len(ids), "ids": ids, "config": {"fixture": True, "size": [H, W]},
-        "seed": seed, "categories": {str(k): v for k, v in CATEGORIES.items()},
-        "created_by": {"rawsight": "test"}})
+    folder.finalize(ids, config={"fixture": True, "size": [H, W]}, seed=seed, source=source,
+                    splits={"train": ids[:n_train], "test": ids[n_train:]}, version="test")
     return root
 
 

@@ -18,7 +18,7 @@ from detector.data.bayer import pack_rggb
 from detector.data.camera import CameraStats
 from detector.data.dataset import RawDetectionDataset, collate
 from detector.data.spec import DataSpec, build_dataset, parse_data_spec
-from detector.data.voc import read_voc
+from rawsight_format.voc import read_voc
 from detector.errors import InputError
 
 KEYS = ("iso", "exposure_time_s", "f_number", "focal_length_mm")

@@ -8,8 +8,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from synth import dataset as ds
-from synth.dataset import CATEGORIES, DatasetWriter, split_ids
+from rawsight_format import folder as format_folder
+from rawsight_format.manifest import split_ids
+from rawsight_format.schema import CATEGORIES
+from synth.dataset import DatasetWriter
 from synth.errors import InputError
 
 H, W = 24, 32
@@ -51,7 +53,7 @@ def test_category_ids_match_the_detector():
 
 
 def test_layout_manifest_and_meta_follow_the_format(dataset):
-    from detector.data.canonical import read_manifest
+    from rawsight_format.manifest import read_manifest
 
     root, ids, _ = dataset
     for sub, ext in (("raw", "dng"), ("rgb", "png"), ("annotations", "xml"), ("meta", "json")):
@@ -82,7 +84,7 @@ def test_dng_reads_back_bit_exactly_with_its_settings(dataset):
 
 
 def test_voc_uses_pascal_raw_conventions(dataset):
-    from detector.data.voc import read_voc
+    from rawsight_format.voc import read_voc
 
     root, _, _ = dataset
     tree = ET.parse(root / "annotations" / "000001.xml").getroot()
@@ -135,7 +137,7 @@ def test_same_item_same_bytes(tmp_path):
 
 def test_an_interrupted_item_is_not_committed_and_is_cleaned(tmp_path, monkeypatch):
     writer = DatasetWriter(tmp_path / "d")
-    real = ds.atomic_write_bytes
+    real = format_folder.atomic.atomic_write_bytes
 
     def dying(path, data):
         if str(path).endswith(".json"):
@@ -144,10 +146,10 @@ def test_an_interrupted_item_is_not_committed_and_is_cleaned(tmp_path, monkeypat
             raise KeyboardInterrupt
         return real(path, data)
 
-    monkeypatch.setattr(ds, "atomic_write_bytes", dying)
+    monkeypatch.setattr(format_folder.atomic, "atomic_write_bytes", dying)
     with pytest.raises(KeyboardInterrupt):
         write(writer, 0)
-    monkeypatch.setattr(ds, "atomic_write_bytes", real)
+    monkeypatch.setattr(format_folder.atomic, "atomic_write_bytes", real)
     assert writer.paths("000000")["raw"].exists()  # raw written, labels too, but no meta:
     assert not writer.is_complete("000000")       # not committed
     assert [p.name for p in writer.clean_temporaries()] == [".000000.json.abc123.tmp"]
@@ -164,7 +166,7 @@ def test_bad_items_are_refused_before_any_file_is_written(tmp_path):
         writer.write_item("000000", mosaic=mosaic, cfa_pattern="RGGB", black_level=0,
                           white_level=4095, camera=CAMERA, meta={},
                           objects=[{"class": "truck", "box": [0, 0, 4, 4]}])
-    with pytest.raises(InputError, match="invalid item id"):
+    with pytest.raises(InputError, match=r"id '\.\./x' must match"):
         writer.write_item("../x", mosaic=mosaic, cfa_pattern="RGGB", black_level=0,
                           white_level=4095, camera=CAMERA, meta={}, objects=[])
     with pytest.raises(InputError, match="NaN"):

@@ -78,7 +78,7 @@ def test_clean_run_is_a_complete_dataset(clean):
     import rawpy
     from pycocotools.coco import COCO
 
-    from detector.data.canonical import read_manifest
+    from rawsight_format.manifest import read_manifest
     from rawsight_format.rawmeta import read_raw_metadata
 
     m = read_manifest(clean)
@@ -228,7 +228,7 @@ def test_bad_sweep_values_and_unwritable_output_exit_2(tmp_path, capsys):
     out = tmp_path / "never"
     assert main(["sweep", "--param", "exposure_time_s", "--values", "0.01,-1", "--scenes", "1",
                  "--out", str(out), *TINY]) == 2
-    assert "must be positive" in capsys.readouterr().err
+    assert "exposure_time_s is '-1'; need a positive finite number" in capsys.readouterr().err
     assert main(["sweep", "--param", "iso", "--values", "100,25600", "--scenes", "1",
                  "--out", str(out), *TINY]) == 2
     assert "ISO 25600 is outside" in capsys.readouterr().err

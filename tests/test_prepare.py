@@ -14,11 +14,12 @@ from fixtures_canonical import make_pascalraw_tree
 from detector.cli import main as detector_main
 from detector.data.bayer import PATTERNS, downsample_bayer, rggb_crop
 from detector.data.dataset import RawDetectionDataset
-from detector.data.prepare import prepare_pascalraw, split_ids
+from detector.data.prepare import prepare_pascalraw
 from detector.data.rawio import downsample_raw_file, read_raw_mosaic
-from detector.data.voc import parse_voc, read_voc, voc_xml
 from detector.errors import InputError
+from rawsight_format.manifest import split_ids
 from rawsight_format.rawmeta import read_raw_metadata
+from rawsight_format.voc import parse_voc, read_voc, voc_xml
 from synth.dng import write_dng
 
 GOOD = ("2014_000001", "2014_000061", "2014_000111")
@@ -148,11 +149,12 @@ def test_splits_and_imagesets(prepared, tree):
     # later does not reshuffle the others
     all_found = list(GOOD) + ["2014_000002", "2014_000003", "2014_000004", "2014_000005",
                               "2014_000007"]
-    tr, te = split_ids(all_found, seed=0, test_fraction=0.2)
+    drawn = split_ids(all_found, seed=0, test_fraction=0.2)
+    tr, te = drawn["train"], drawn["test"]
     assert train == [i for i in tr if i in GOOD] and test == [i for i in te if i in GOOD]
     assert len(te) == 2 and len(tr) == 6
-    assert split_ids(all_found, seed=0) == (tr, te)
-    assert split_ids(all_found, seed=1) != (tr, te)
+    assert split_ids(sorted(all_found), seed=0) == drawn  # order of the ids does not matter
+    assert any(split_ids(all_found, seed=s) != drawn for s in (1, 2, 3))  # the seed matters
     # ImageSets/Main lists, restricted to what was prepared
     assert (out / "splits" / "imagesets_train.txt").read_text().split() == [GOOD[0]]
     assert (out / "splits" / "imagesets_val.txt").read_text().split() == list(GOOD[1:])

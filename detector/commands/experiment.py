@@ -274,7 +274,7 @@ def run_mix(args: argparse.Namespace) -> int:
 
 def _warn_size(preset_name: str, specs) -> None:
     """A note when the data's frame size is not the one the preset was sized for."""
-    from ..data.canonical import read_json
+    from rawsight_format.jsonio import read_json
     from ..data.spec import parse_data_spec
     from ..experiment.presets import PRESETS
 

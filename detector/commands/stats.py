@@ -26,7 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..data.canonical import write_json
+    from rawsight_format.jsonio import write_report_json
     from ..data.stats import dataset_stats, plot_stats
     from ..errors import InputError
 
@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     stats = dataset_stats(args.dataset, split=args.split, bins=args.bins)
     out = Path(args.out) if args.out else Path(args.dataset)
     name = f"stats-{args.split}" if args.split else "stats"
-    jpath = write_json(out / f"{name}.json", stats)
+    jpath = write_report_json(out / f"{name}.json", stats)
     ppath = plot_stats(stats, out / f"{name}.png")
     if args.json:
         print(json.dumps(stats, indent=2))

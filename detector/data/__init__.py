@@ -1,5 +1,9 @@
-"""Data for the detector: the canonical dataset format, camera parameters, Bayer tools."""
+"""Data for the detector: the canonical dataset format, camera parameters, Bayer tools.
 
-#: Stable category ids of the canonical format (0 is background in the models).
-CATEGORIES: dict[int, str] = {1: "car", 2: "person", 3: "bicycle"}
-CATEGORY_IDS: dict[str, int] = {v: k for k, v in CATEGORIES.items()}
+The format itself (classes, ids, files) is :mod:`rawsight_format`; ``CATEGORIES`` and
+``CATEGORY_IDS`` are its stable category ids (0 is background in the models).
+"""
+
+from rawsight_format.schema import CATEGORIES, CATEGORY_IDS
+
+__all__ = ["CATEGORIES", "CATEGORY_IDS"]

@@ -17,8 +17,9 @@ from typing import Iterable, Literal, Mapping, Sequence
 
 import numpy as np
 
+from rawsight_format.camera import CAMERA_KEYS, is_camera_value, parse_camera_value
+
 from ..errors import InputError
-from rawsight_format.rawmeta import CAMERA_KEYS
 
 FillPolicy = Literal["error", "median"]
 
@@ -27,20 +28,25 @@ def camera_vector(camera: Mapping[str, float | None], *, where: str = "",
                   fill: Mapping[str, float] | None = None) -> np.ndarray:
     """The 4 physical settings of one image as float64 ``[iso, t_s, N, f_mm]``.
 
-    A missing, non-finite or non-positive value raises :class:`InputError` naming
-    ``where`` (the file) and the key, unless ``fill`` gives a value for that key.
+    Values are read with :func:`rawsight_format.camera.parse_camera_value` (any numeric
+    type, ``"1/500"``). A missing, non-finite or non-positive value raises
+    :class:`InputError` naming ``where`` (the file) and the key, unless ``fill`` gives a
+    value for that key.
+
+    >>> camera_vector({"iso": np.float32(400), "exposure_time_s": "1/500", "f_number": 8,
+    ...                "focal_length_mm": 35.0}).tolist()
+    [400.0, 0.002, 8.0, 35.0]
     """
     out = np.empty(4, dtype=np.float64)
     for i, key in enumerate(CAMERA_KEYS):
         v = camera.get(key) if camera is not None else None
-        ok = isinstance(v, (int, float)) and math.isfinite(v) and v > 0
-        if not ok:
+        if not is_camera_value(v):
             if fill is not None and key in fill:
                 v = fill[key]
             else:
                 raise InputError(f"{where or 'camera settings'}: {key} is {v!r}; need a positive "
                                  "finite number (or choose a fill policy for missing values)")
-        out[i] = float(v)
+        out[i] = parse_camera_value(v, key, where)
     return out
 
 

@@ -24,28 +24,24 @@ from __future__ import annotations
 import bisect
 import os
 from pathlib import Path
-from typing import Any, Callable, Literal, Mapping, Sequence
+from typing import Callable, Literal, Mapping, Sequence
 
 import numpy as np
 import torch
 from torch.utils.data import ConcatDataset, Dataset
 
+from rawsight_format.camera import CAMERA_KEYS, is_camera_value, parse_camera_value
+from rawsight_format.folder import read_item_meta
+from rawsight_format.manifest import read_id_list, read_manifest
+from rawsight_format.schema import CATEGORY_IDS, check_id
+from rawsight_format.voc import VocAnnotation, read_voc
+
 from ..errors import InputError
-from rawsight_format.rawmeta import CAMERA_KEYS
-from . import CATEGORY_IDS
 from .bayer import pack_rggb
 from .camera import FillPolicy, camera_vector
-from .canonical import check_id, inside, read_id_list, read_json, read_manifest
-from .voc import VocAnnotation, read_voc
 
 Representation = Literal["mosaic", "packed", "rgb"]
 REPRESENTATIONS: tuple[str, ...] = ("mosaic", "packed", "rgb")
-RAW_SUFFIXES = (".dng", ".npy")
-
-
-def _positive_finite(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and v > 0
-
 
 def read_raw_array(path: Path, where: str | None = None) -> np.ndarray:
     """The stored mosaic of one item: ``raw/ID.npy`` (float) or ``raw/ID.dng`` (uint16)."""
@@ -187,33 +183,9 @@ class RawDetectionDataset(Dataset):
 
     # -- meta ----------------------------------------------------------------------------
     def _read_meta(self, item_id: str) -> dict:
+        m, raw_path, rgb_path = read_item_meta(self.root, item_id)  # the format's checks
         path = self.root / "meta" / f"{item_id}.json"
         where = str(path)
-        m = read_json(path, "meta file")
-        if not isinstance(m, dict):
-            raise InputError(f"{where}: a meta file must be a JSON object")
-        if m.get("id") != item_id:
-            raise InputError(f"{where}: 'id' is {m.get('id')!r}, expected {item_id!r}")
-        for key in ("width", "height"):
-            v = m.get(key)
-            if not (isinstance(v, int) and not isinstance(v, bool) and v > 0 and v % 2 == 0):
-                raise InputError(f"{where}: {key} is {v!r}; need a positive even integer")
-        if m.get("cfa_pattern") != "RGGB":
-            raise InputError(f"{where}: cfa_pattern is {m.get('cfa_pattern')!r}; canonical "
-                             "mosaics are RGGB")
-        black, white = m.get("black_level"), m.get("white_level")
-        if not (isinstance(black, (int, float)) and np.isfinite(black)
-                and _positive_finite(white) and white > black):
-            raise InputError(f"{where}: black_level {black!r} / white_level {white!r}; need finite "
-                             "numbers with white above black")
-        raw_rel = m.get("raw_file") or next(
-            (f"raw/{item_id}{s}" for s in RAW_SUFFIXES if (self.root / f"raw/{item_id}{s}").exists()),
-            f"raw/{item_id}.dng")
-        raw_path = inside(self.root, raw_rel, where)
-        if raw_path.suffix.lower() not in RAW_SUFFIXES:
-            raise InputError(f"{where}: raw_file {raw_rel!r} is neither .dng nor .npy")
-        rgb_rel = m.get("rgb_file")
-        rgb_path = inside(self.root, rgb_rel, where) if rgb_rel is not None else None
         if self.representation == "rgb":
             if rgb_path is None:
                 raise InputError(f"{where}: no rgb_file; the 'rgb' representation needs rgb/"
@@ -221,9 +193,6 @@ class RawDetectionDataset(Dataset):
             if not rgb_path.is_file():
                 raise InputError(f"{rgb_path}: no such RGB rendition; the 'rgb' representation "
                                  "needs one for every item")
-        if not isinstance(m.get("camera"), dict):
-            raise InputError(f"{where}: 'camera' must be an object with "
-                             f"{', '.join(CAMERA_KEYS)}")
         m["_raw_path"], m["_rgb_path"], m["_path"] = raw_path, rgb_path, path
         return m
 
@@ -235,13 +204,13 @@ class RawDetectionDataset(Dataset):
             for k, key in enumerate(CAMERA_KEYS):
                 if camera_fill is not None and key in camera_fill:
                     v = camera_fill[key]
-                    if not _positive_finite(v):
+                    if not is_camera_value(v):
                         raise InputError(f"camera fill value for {key} is {v!r}; need a positive "
                                          "finite number")
-                    fill[key] = float(v)
+                    fill[key] = parse_camera_value(v, key, "camera fill value")
                     continue
                 vals = [m["camera"].get(key) for m in self._metas]
-                good = [float(v) for v in vals if _positive_finite(v)]
+                good = [parse_camera_value(v, key) for v in vals if is_camera_value(v)]
                 if len(good) < len(vals):
                     if not good:
                         raise InputError(f"{self.root}: no item has a valid {key}; the median "

@@ -15,7 +15,8 @@ black; ``meta`` black_level 0, white_level = file white - black), ``annotations/
 ``rgb/ID.png`` (the JPG resized to the mosaic's size, not rotated), ``meta/ID.json`` (the
 four camera settings via :mod:`rawsight_format.rawmeta`), then ``coco.json``, ``manifest.json``,
 ``splits/train.txt`` + ``splits/test.txt`` (80/20, seeded), ``splits/imagesets_NAME.txt``
-and ``prepare-report.json``.
+and ``prepare-report.json``. Every dataset file is written through
+:class:`rawsight_format.folder.DatasetFolder`, the format's one writer.
 
 Per item, ``meta/ID.json`` is written last: an item whose meta exists with the same
 settings and source files (name, size, mtime) is reused, so an interrupted run resumes.
@@ -25,7 +26,6 @@ image) is reported and skipped; the others go on.
 
 from __future__ import annotations
 
-import io
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -35,20 +35,15 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from rawsight_format.folder import DatasetFolder, npy_bytes, png_bytes
+from rawsight_format.jsonio import write_report_json
+from rawsight_format.manifest import read_manifest, split_ids
+from rawsight_format.schema import ID_RE
+from rawsight_format.version import rawsight_version
+from rawsight_format.voc import VocAnnotation, VocObject, read_voc
+
 from ..errors import InputError
-from . import CATEGORIES
 from .bayer import PAPER_CROP
-from .canonical import (
-    FORMAT,
-    FORMAT_VERSION,
-    ID_RE,
-    read_json,
-    read_manifest,
-    software_version,
-    write_id_list,
-    write_json,
-)
-from .voc import VocAnnotation, VocObject, coco_from_voc, read_voc, write_bytes_atomic, write_voc
 
 RAW_EXTENSIONS = (".nef", ".nrw", ".dng", ".cr2", ".cr3", ".arw", ".rw2", ".orf", ".raf", ".pef")
 JPG_EXTENSIONS = (".jpg", ".jpeg", ".png")
@@ -133,12 +128,6 @@ def _stat(p: Path | None) -> dict | None:
 
 # -- one item ----------------------------------------------------------------------------
 
-def _save_npy_atomic(path: Path, array: np.ndarray) -> None:
-    buf = io.BytesIO()
-    np.save(buf, np.ascontiguousarray(array), allow_pickle=False)
-    write_bytes_atomic(path, buf.getvalue())
-
-
 def _rgb_png(jpg: Path, width: int, height: int) -> tuple[bytes | None, str | None]:
     """The JPG resized to ``width x height`` as PNG bytes, or a warning why not."""
     from PIL import Image, UnidentifiedImageError
@@ -151,12 +140,10 @@ def _rgb_png(jpg: Path, width: int, height: int) -> tuple[bytes | None, str | No
                 return None, (f"{jpg}: {w0} x {h0} does not match the raw's {width} x {height} "
                               "aspect (not rotated: raw data stays in sensor orientation); "
                               "no RGB rendition written")
-            rgb = im.convert("RGB").resize((width, height), Image.Resampling.LANCZOS)
+            rgb = np.asarray(im.convert("RGB").resize((width, height), Image.Resampling.LANCZOS))
     except (OSError, UnidentifiedImageError, ValueError) as exc:
         return None, f"{jpg}: cannot be read as an image ({exc}); no RGB rendition written"
-    buf = io.BytesIO()
-    rgb.save(buf, format="PNG", optimize=False)
-    return buf.getvalue(), None
+    return png_bytes(rgb), None
 
 
 def _convert_annotation(ann: VocAnnotation, item_id: str, width: int, height: int,
@@ -197,18 +184,11 @@ def prepare_item(task: dict) -> dict:
         if xml_path is None:
             result["file"] = str(raw_path)
             raise InputError(f"{raw_path}: no annotation file for this raw file")
-        meta_path = out / "meta" / f"{item_id}.json"
-        if meta_path.is_file():
-            try:
-                old = read_json(meta_path, "meta file")
-                if isinstance(old, dict) and old.get("prepare") == task["fingerprint"] and (
-                        out / "raw" / f"{item_id}.npy").is_file() and (
-                        old.get("rgb_file") is None or (out / "rgb" / f"{item_id}.png").is_file()
-                        ) and (out / "annotations" / f"{item_id}.xml").is_file():
-                    result["status"] = "reused"
-                    return result
-            except (InputError, KeyError, TypeError):
-                pass
+        folder = DatasetFolder(out, raw_suffix=".npy")
+        old = folder.read_meta(item_id)  # None unless committed with all its files
+        if old is not None and old.get("prepare") == task["fingerprint"]:
+            result["status"] = "reused"
+            return result
         result["file"] = str(xml_path)
         ann = read_voc(xml_path)  # parse, classes, boxes inside <size>
         result["file"] = str(raw_path)
@@ -223,27 +203,13 @@ def prepare_item(task: dict) -> dict:
         if missing:
             result["warnings"].append(f"{raw_path}: no {', '.join(missing)} in the file; "
                                       "recorded as null")
-        rgb_file = None
         png = None
         if jpg_path is not None:
             png, warn = _rgb_png(jpg_path, W, H)
             if warn:
                 result["warnings"].append(warn)
-        # Everything checked: write; meta last (it marks the item done).
-        _save_npy_atomic(out / "raw" / f"{item_id}.npy", img.mosaic.astype(np.float32))
-        if png is not None:
-            write_bytes_atomic(out / "rgb" / f"{item_id}.png", png)
-            rgb_file = f"rgb/{item_id}.png"
-        else:
-            stale = out / "rgb" / f"{item_id}.png"
-            if stale.exists():
-                stale.unlink()
-        write_voc(out / "annotations" / f"{item_id}.xml", canon)
         meta = {
-            "id": item_id,
             "source": "pascalraw",
-            "raw_file": f"raw/{item_id}.npy",
-            "rgb_file": rgb_file,
             "width": int(W), "height": int(H),
             "cfa_pattern": "RGGB",
             "black_level": 0.0,
@@ -261,9 +227,11 @@ def prepare_item(task: dict) -> dict:
             "annotation_source": {"file": xml_path.name, "width": ann.width,
                                   "height": ann.height},
             "prepare": task["fingerprint"],
-            "software": {"rawsight": software_version()},
+            "software": {"rawsight": rawsight_version()},
         }
-        write_json(meta_path, meta)
+        # Everything checked: write raw, rgb, annotation, then meta (it marks the item done).
+        folder.commit_item(item_id, meta=meta, annotation=canon,
+                           raw=npy_bytes(img.mosaic.astype(np.float32)), rgb_png=png)
         result["status"] = "prepared"
     except InputError as exc:
         result["problem"] = str(exc)
@@ -273,23 +241,6 @@ def prepare_item(task: dict) -> dict:
 
 
 # -- the whole tree ------------------------------------------------------------------------
-
-def split_ids(ids: Sequence[str], seed: int, test_fraction: float = 0.2
-              ) -> tuple[list[str], list[str]]:
-    """Random ``1 - test_fraction`` / ``test_fraction`` split of ``ids``, sorted, seeded.
-
-    >>> split_ids([f"{i:03d}" for i in range(10)], seed=0)
-    (['000', '001', '002', '003', '005', '007', '008', '009'], ['004', '006'])
-    """
-    if not 0.0 <= test_fraction < 1.0:
-        raise InputError(f"test fraction must be in [0, 1), got {test_fraction}")
-    ordered = sorted(ids)
-    rng = np.random.default_rng(seed)
-    perm = rng.permutation(len(ordered))
-    n_test = int(round(test_fraction * len(ordered)))
-    test = {ordered[k] for k in perm[:n_test]}
-    return [i for i in ordered if i not in test], [i for i in ordered if i in test]
-
 
 def _imagesets(folder: Path | None, done: set[str]) -> tuple[dict[str, list[str]], list[str]]:
     """Class-agnostic ImageSets/Main lists, restricted to prepared ids; problems found."""
@@ -418,43 +369,27 @@ def prepare_pascalraw(root: str | os.PathLike, out: str | os.PathLike, *,
     done = [r["id"] for r in results if r["status"] in ("prepared", "reused")]
 
     # Dataset-level files from the items on disk (prepared now or before).
-    anns: dict[str, VocAnnotation] = {}
-    rgb_files: dict[str, str | None] = {}
+    folder = DatasetFolder(out, raw_suffix=".npy")
     for item_id in list(done):
+        xml = out / "annotations" / f"{item_id}.xml"
         try:
-            anns[item_id] = read_voc(out / "annotations" / f"{item_id}.xml")
-            meta = read_json(out / "meta" / f"{item_id}.json", "meta file")
-            rgb_files[item_id] = meta.get("rgb_file")
+            if folder.read_meta(item_id) is None:
+                raise InputError(f"{out / 'meta' / f'{item_id}.json'}: the item is incomplete")
+            read_voc(xml)
         except InputError as exc:
-            skipped.append({"id": item_id, "file": str(out / "annotations" / f"{item_id}.xml"),
-                            "problem": str(exc)})
+            skipped.append({"id": item_id, "file": str(xml), "problem": str(exc)})
             done.remove(item_id)
-    write_json(out / "coco.json", coco_from_voc(done, anns, rgb_files=rgb_files), indent=None)
-    train, test = split_ids(candidates, split_seed, test_fraction)
+    # The split is drawn over every id found (bad ones included): fixing a bad file later
+    # does not move the others between train and test.
+    drawn = split_ids(candidates, split_seed, test_fraction)
     done_set = set(done)
-    (out / "splits").mkdir(exist_ok=True)
-    write_id_list(out / "splits" / "train.txt", [i for i in train if i in done_set])
-    write_id_list(out / "splits" / "test.txt", [i for i in test if i in done_set])
+    splits = {name: [i for i in members if i in done_set] for name, members in drawn.items()}
     sets, set_problems = _imagesets(layout.imagesets_dir, done_set)
-    for name, ids in sets.items():
-        write_id_list(out / "splits" / f"imagesets_{name}.txt", ids)
+    splits.update({f"imagesets_{name}": ids for name, ids in sets.items()})
     warnings.extend(set_problems)
-    objects = {name: 0 for name in CATEGORIES.values()}
-    for a in anns.values():
-        for o in a.objects:
-            objects[o.name] += 1
-    manifest = {
-        "format": FORMAT, "format_version": FORMAT_VERSION, "source": "pascalraw",
-        "count": len(done), "ids": done,
-        "config": {"root": str(layout.root), "layout": layout.to_dict(), "factor": factor,
-                   "crop": list(crop), "split_seed": split_seed, "test_fraction": test_fraction,
-                   "splits": ["train", "test"] + [f"imagesets_{n}" for n in sets]},
-        "seed": split_seed,
-        "counts": {"images": len(done), "objects": objects},
-        "categories": {str(k): v for k, v in CATEGORIES.items()},
-        "created_by": {"rawsight": software_version()},
-    }
-    write_json(out / "manifest.json", manifest)
+    config = {"root": str(layout.root), "layout": layout.to_dict(), "factor": factor,
+              "crop": list(crop), "split_seed": split_seed, "test_fraction": test_fraction}
+    folder.finalize(done, config=config, seed=split_seed, source="pascalraw", splits=splits)
     skipped.sort(key=lambda s: s["id"])
     report = {
         "root": str(layout.root), "out": str(out), "layout": layout.to_dict(),
@@ -464,10 +399,9 @@ def prepare_pascalraw(root: str | os.PathLike, out: str | os.PathLike, *,
                    "prepared": sum(r["status"] == "prepared" for r in results),
                    "reused": sum(r["status"] == "reused" for r in results),
                    "skipped": len(skipped), "in_dataset": len(done),
-                   "train": len([i for i in train if i in done_set]),
-                   "test": len([i for i in test if i in done_set])},
+                   "train": len(splits["train"]), "test": len(splits["test"])},
         "skipped": skipped, "warnings": warnings,
         "seconds": round(time.time() - started, 3),
     }
-    write_json(out / REPORT_NAME, report)
+    write_report_json(out / REPORT_NAME, report)
     return report

@@ -77,7 +77,7 @@ def parse_data_spec(text: str) -> DataSpec:
     split = None
     if "#" in rest:
         rest, split = rest.rsplit("#", 1)
-        from .canonical import check_id
+        from rawsight_format.schema import check_id
 
         check_id(split, f"dataset spec {text!r}: split")
     if not rest:

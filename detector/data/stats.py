@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from rawsight_format.rawmeta import CAMERA_KEYS
-from . import CATEGORIES
+from rawsight_format.camera import CAMERA_KEYS
+from rawsight_format.schema import CATEGORIES
 
 SIZE_BUCKETS = (("small", 0.0, 32.0 ** 2), ("medium", 32.0 ** 2, 96.0 ** 2),
                 ("large", 96.0 ** 2, math.inf))
@@ -118,7 +118,7 @@ def plot_stats(stats: dict, path: str | os.PathLike) -> Path:
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FuncFormatter, MaxNLocator
 
-    from .voc import write_bytes_atomic
+    from rawsight_format.atomic import atomic_write_bytes
 
     fig, axes = plt.subplots(2, 3, figsize=(13, 7.5))
     names = list(stats["objects"]["per_class"])
@@ -161,4 +161,4 @@ def plot_stats(stats: dict, path: str | os.PathLike) -> Path:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
     plt.close(fig)
-    return write_bytes_atomic(path, buf.getvalue())
+    return atomic_write_bytes(path, buf.getvalue())

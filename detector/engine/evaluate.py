@@ -29,15 +29,16 @@ from __future__ import annotations
 
 import contextlib
 import io
-import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from rawsight_format.atomic import atomic_path
+from rawsight_format.camera import CAMERA_KEYS, parse_camera_value
+
 from ..data import CATEGORIES
 from ..errors import InputError
-from rawsight_format.rawmeta import CAMERA_KEYS
 
 #: Default bin edges of each camera setting (values in the setting's own unit).
 DEFAULT_BINS: dict[str, tuple[float, ...]] = {
@@ -85,11 +86,9 @@ def check_bins(bins: Mapping[str, Sequence[float]] | None) -> dict[str, tuple[fl
     for key, edges in bins.items():
         if key not in CAMERA_KEYS:
             raise InputError(f"bins: unknown camera setting {key!r}; use {', '.join(CAMERA_KEYS)}")
-        e = tuple(float(v) for v in edges)
-        if not all(math.isfinite(v) and v > 0 for v in e) or any(
-                b <= a for a, b in zip(e[:-1], e[1:])):
-            raise InputError(f"bins for {key}: edges {list(edges)} must be positive, finite and "
-                             "increasing")
+        e = tuple(parse_camera_value(v, key, "bins") for v in edges)
+        if any(b <= a for a, b in zip(e[:-1], e[1:])):
+            raise InputError(f"bins for {key}: edges {list(edges)} must be increasing")
         out[key] = e
     return out
 
@@ -97,18 +96,21 @@ def check_bins(bins: Mapping[str, Sequence[float]] | None) -> dict[str, tuple[fl
 def parse_bins(items: Sequence[str] | None) -> dict[str, tuple[float, ...]]:
     """``["iso=400,1600", ...]`` -> bins (the defaults for keys not given).
 
+    Edges are camera values as everywhere (:func:`rawsight_format.camera.parse_camera_value`),
+    so ``exposure_time_s=1/500,1/30`` works, as :func:`bin_labels` prints it.
+
     >>> parse_bins(["iso=200,800"])["iso"]
     (200.0, 800.0)
+    >>> parse_bins(["exposure_time_s=1/500,1/30"])["exposure_time_s"]
+    (0.002, 0.03333333333333333)
     """
     bins = dict(DEFAULT_BINS)
     for item in items or ():
         key, sep, vals = item.partition("=")
         if not sep:
             raise InputError(f"--bins {item!r}: expected KEY=EDGE,EDGE,... (e.g. iso=400,1600)")
-        try:
-            edges = [float(v) for v in vals.split(",") if v.strip()]
-        except ValueError:
-            raise InputError(f"--bins {item!r}: edges must be numbers") from None
+        edges = [parse_camera_value(v.strip(), key.strip(), f"--bins {item!r}")
+                 for v in vals.split(",") if v.strip()]
         bins.update(check_bins({key.strip(): edges}))
     return bins
 
@@ -308,11 +310,11 @@ def plot_precision_recall(ev, path: str | Path, *, categories: Mapping[int, str]
         fig.suptitle(title)
     fig.tight_layout()
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        with atomic_path(path, suffix=".tmp.png") as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -362,11 +364,11 @@ def evaluate_model(model, dataset, *, out_dir: str | Path | None = None, device=
     if extra:
         metrics = {**dict(extra), **metrics}
     if out_dir is not None:
-        from ..data.canonical import write_json
+        from rawsight_format.jsonio import write_report_json
 
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
-        write_json(out_dir / "metrics.json", metrics)
+        write_report_json(out_dir / "metrics.json", metrics)
         plot_precision_recall(ev, out_dir / "precision_recall.png",
                               title=str(metrics.get("model", "")))
         metrics["files"] = {"metrics": str(out_dir / "metrics.json"),

@@ -27,6 +27,8 @@ from typing import Any, Iterator, Sequence
 
 import numpy as np
 
+from rawsight_format.atomic import atomic_path
+
 from ..data import CATEGORIES
 from ..errors import InputError
 
@@ -103,9 +105,10 @@ def fit_crop(shape: tuple[int, int], factor: int, crop: Sequence[int]) -> tuple[
 def raw_file_item(path: str | os.PathLike, representation: str, *, factor: int = 10,
                   crop: Sequence[int] | None = None) -> PredictItem:
     """A raw camera file, down-sampled like ``detector prepare``, ready for a raw model."""
+    from rawsight_format.rawmeta import read_raw_metadata
+
     from ..data.bayer import PAPER_CROP
     from ..data.rawio import downsample_raw_file, read_raw_mosaic
-    from rawsight_format.rawmeta import read_raw_metadata
 
     path = os.fspath(path)
     if factor == 1:
@@ -243,9 +246,8 @@ def draw_detections(item: PredictItem, detections: list[dict], path: str | os.Pa
         draw.rectangle([0, img.height - (tb[3] - tb[1]) - 6, tb[2] + 8, img.height], fill=(0, 0, 0))
         draw.text((4, img.height - (tb[3] - tb[1]) - 4), title, fill=(255, 255, 255), font=font)
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    img.save(tmp)
-    os.replace(tmp, path)
+    with atomic_path(path, suffix=".tmp.png") as tmp:
+        img.save(tmp)
     return path
 
 
@@ -291,8 +293,9 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
     import torch
     from tqdm import tqdm
 
+    from rawsight_format.jsonio import write_report_json
+
     from ..data.camera import camera_vector
-    from ..data.canonical import write_json
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -337,11 +340,11 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
                     "camera": item.camera, "score_thresh": score_thresh, "info": item.info,
                     "detections": dets, "ground_truth": item.ground_truth,
                 }
-                js = write_json(out_dir / f"{name}.json", record)
+                js = write_report_json(out_dir / f"{name}.json", record)
                 written.append({"source": item.source, "png": str(png), "json": str(js),
                                 "detections": len(dets)})
         except InputError as exc:
             failed[inp] = str(exc)
-    write_json(out_dir / "predictions.json", {"written": written, "failed": failed})
+    write_report_json(out_dir / "predictions.json", {"written": written, "failed": failed})
     return {"written": written, "failed": failed}
 

@@ -49,13 +49,14 @@ import csv
 import dataclasses
 import io
 import math
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+
+from rawsight_format.atomic import atomic_write_text
 
 from ..errors import InputError
 from .anchor_fit import fit_anchors, training_box_samples  # noqa: F401
@@ -248,12 +249,6 @@ def fit_image_stats(dataset, max_images: int = 32, transform: str = "linear"
     return [float(v) for v in mean], [float(v) for v in std]
 
 
-def _atomic_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-
-
 def _write_csv(path: Path, history: list[dict]) -> None:
     cols = ["epoch", "iterations", "lr", "loss", *LOSS_KEYS, *(f"val_{k}" for k in METRIC_KEYS),
             *CAMERA_KEYS_LOGGED, "seconds", "val_seconds"]
@@ -262,7 +257,7 @@ def _write_csv(path: Path, history: list[dict]) -> None:
     w.writeheader()
     for rec in history:
         w.writerow({k: ("" if rec.get(k) is None else rec.get(k)) for k in cols})
-    _atomic_text(path, buf.getvalue())
+    atomic_write_text(path, buf.getvalue())
 
 
 def _dump_yaml(obj) -> str:
@@ -324,9 +319,10 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
     """
     import torch
 
+    from rawsight_format.jsonio import write_report_json
+
     from ..checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint
     from ..data.camera import CameraStats
-    from ..data.canonical import write_json
     from ..data.dataset import collate
     from ..device import resolve_device
     from ..model import build_model
@@ -422,13 +418,13 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
     # -- run folder ----------------------------------------------------------------------
     out.mkdir(parents=True, exist_ok=True)
     train_cfg = cfg.to_dict()
-    _atomic_text(out / "config.yaml", _dump_yaml({"train": train_cfg,
-                                                  "model": dict(model.config)}))
-    write_json(out / "camera_stats.json", model.camera_stats.to_dict()
-               if model.camera_stats is not None else None)
-    write_json(out / "data_mix.json", mix)
+    atomic_write_text(out / "config.yaml", _dump_yaml({"train": train_cfg,
+                                                       "model": dict(model.config)}))
+    write_report_json(out / "camera_stats.json", model.camera_stats.to_dict()
+                      if model.camera_stats is not None else None)
+    write_report_json(out / "data_mix.json", mix)
     if anchor_record is not None:
-        write_json(out / "anchors.json", anchor_record)
+        write_report_json(out / "anchors.json", anchor_record)
     writer = _tensorboard(out / "tb", purge_step=iteration)
     last_good = start_epoch if ckpt is not None else None
 

@@ -16,8 +16,9 @@ import os
 from pathlib import Path
 from typing import Mapping
 
+from rawsight_format.atomic import atomic_path, atomic_write_text
+
 from ..errors import InputError
-from .runner import write_text_atomic
 
 CURVE_COLUMNS = ("kind", "run", "step", "epoch", "map_50", "map_75", "map", "seconds")
 
@@ -67,10 +68,11 @@ def _plot(rows: list[dict], path: Path) -> None:
         ax.set_ylim(bottom=0)
     axes[0].legend()
     fig.tight_layout()
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
+    try:
+        with atomic_path(path, suffix=".tmp.png") as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)
 
 
 def write_curve(runs: Mapping[str, str | os.PathLike], out: str | os.PathLike) -> list[dict]:
@@ -84,7 +86,7 @@ def write_curve(runs: Mapping[str, str | os.PathLike], out: str | os.PathLike) -
     w = csv.DictWriter(buf, fieldnames=CURVE_COLUMNS, lineterminator="\n")
     w.writeheader()
     w.writerows(rows)
-    write_text_atomic(out / "curve.csv", buf.getvalue())
+    atomic_write_text(out / "curve.csv", buf.getvalue())
     _plot(rows, out / "curve.png")
     return rows
 

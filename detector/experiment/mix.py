@@ -29,6 +29,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from rawsight_format.atomic import atomic_write_text
+
 from ..errors import InputError
 from .presets import get_preset, kind_train_fields
 from .report import METRICS, fmt_mean_std, markdown_table, mean_std, plot_share_curve, write_csv
@@ -43,7 +45,6 @@ from .runner import (
     execute,
     prepare_experiment_folder,
     read_experiment,
-    write_text_atomic,
 )
 
 DEFAULT_SHARES = (0.0, 25.0, 50.0, 75.0)
@@ -271,7 +272,7 @@ def summarise(cfg: MixConfig, outcomes: Sequence[RunOutcome]) -> list[dict]:
 
 def write_reports(cfg: MixConfig, arms: list[dict], outcomes: Sequence[RunOutcome], out: Path,
                   *, n_real: int, n_synth: int, n_test: int) -> dict[str, Path]:
-    from ..data.canonical import write_json
+    from rawsight_format.jsonio import write_report_json
 
     files: dict[str, Path] = {}
     rows = []
@@ -318,7 +319,7 @@ def write_reports(cfg: MixConfig, arms: list[dict], outcomes: Sequence[RunOutcom
         md.append("The fine-tuning run starts from the pre-training run's final weights and "
                   "trains as many real samples as the real-only run (so it has seen the "
                   "pre-training samples in addition).")
-    files["md"] = write_text_atomic(out / "mix.md", "\n".join(md) + "\n")
+    files["md"] = atomic_write_text(out / "mix.md", "\n".join(md) + "\n")
     share_arms = [a for a in arms if a["arm"] not in ("pretrain", "finetune")]
     refs = [(ARM_TITLES[a["arm"]], a["map"]["mean"], a["map"]["std"]) for a in arms
             if a["arm"] in ARM_TITLES]
@@ -327,9 +328,9 @@ def write_reports(cfg: MixConfig, arms: list[dict], outcomes: Sequence[RunOutcom
                                     [a["map"]["std"] for a in share_arms], refs, out / "mix.png",
                                     title=f"{cfg.model} on {' '.join(cfg.test)} "
                                           f"(preset {cfg.preset}, {len(cfg.seeds)} seed(s))")
-    files["summary"] = write_json(out / "summary.json",
-                                  {"experiment": "mix", "config": cfg.to_dict(), "arms": arms,
-                                   "runs": run_rows})
+    files["summary"] = write_report_json(out / "summary.json",
+                                         {"experiment": "mix", "config": cfg.to_dict(),
+                                          "arms": arms, "runs": run_rows})
     return files
 
 

@@ -23,6 +23,8 @@ import os
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from rawsight_format.atomic import atomic_path
+
 METRICS = ("map_50", "map_75", "map")
 METRIC_TITLES = {"map_50": "mAP@0.5", "map_75": "mAP@0.75", "map": "mAP@[.5:.95]"}
 
@@ -68,14 +70,14 @@ def csv_value(v: Any) -> str:
 def write_csv(path: str | os.PathLike, rows: Sequence[Mapping[str, Any]],
               columns: Sequence[str]) -> Path:
     """Write ``rows`` (dicts) with ``columns`` atomically."""
-    from .runner import write_text_atomic
+    from rawsight_format.atomic import atomic_write_text
 
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(columns)
     for r in rows:
         w.writerow([csv_value(r.get(c)) for c in columns])
-    return write_text_atomic(path, buf.getvalue())
+    return atomic_write_text(path, buf.getvalue())
 
 
 def markdown_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
@@ -111,15 +113,11 @@ def save_figure(fig, path: str | os.PathLike, dpi: int = 120) -> Path:
     """Save a matplotlib figure atomically as PNG and close it."""
     plt = _pyplot()
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.png")
     try:
-        fig.savefig(tmp, dpi=dpi)
-        os.replace(tmp, path)
+        with atomic_path(path, suffix=".tmp.png") as tmp:
+            fig.savefig(tmp, dpi=dpi)
     finally:
         plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

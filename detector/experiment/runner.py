@@ -28,6 +28,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from rawsight_format.atomic import atomic_write_text
+from rawsight_format.version import rawsight_version
+
 from ..errors import InputError
 from .presets import PER_RUN_FIELDS, RECIPE_EXTRA_KEYS, RUNTIME_FIELDS, kind_train_fields
 
@@ -40,20 +43,6 @@ VOLATILE_KEYS = ("created_by",)
 
 
 # --------------------------------------------------------------------------- small files
-
-
-def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary name and ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
 
 
 def dump_yaml(obj: Any) -> str:
@@ -88,15 +77,6 @@ def read_json_file(path: Path, what: str) -> Any:
         raise InputError(f"{path}: no such file ({what})") from None
     except (OSError, ValueError) as exc:
         raise InputError(f"{path}: not a readable {what} ({exc})") from None
-
-
-def software_version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("rawsight")
-    except Exception:  # running from a source tree without an installed distribution
-        return "unknown"
 
 
 # --------------------------------------------------------------------------- experiment.yaml
@@ -141,7 +121,7 @@ def prepare_experiment_folder(out: str | os.PathLike, spec: Mapping[str, Any]) -
     out = Path(out)
     path = out / EXPERIMENT_FILE
     doc = {"format": FORMAT, "format_version": FORMAT_VERSION, **spec,
-           "created_by": {"rawsight": software_version()}}
+           "created_by": {"rawsight": rawsight_version()}}
     doc = _plain(doc)
     if path.exists():
         old = read_experiment(out, spec["experiment"])
@@ -158,7 +138,7 @@ def prepare_experiment_folder(out: str | os.PathLike, spec: Mapping[str, Any]) -
         raise InputError(f"--out {out}: the folder is not empty and holds no {EXPERIMENT_FILE}; "
                          "choose a new or empty folder")
     out.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(path, dump_yaml(doc))
+    atomic_write_text(path, dump_yaml(doc))
     return out
 
 
@@ -350,7 +330,7 @@ def read_run_status(run_dir: Path) -> dict | None:
 
 def ensure_trained(plan: RunPlan, runtime: Runtime) -> tuple[dict, bool]:
     """Train ``plan`` (or continue it from ``last.pt``) unless it finished; its run.json."""
-    from ..data.canonical import write_json
+    from rawsight_format.jsonio import write_report_json
     from ..engine.train import train
 
     done = read_run_status(plan.dir)
@@ -363,7 +343,7 @@ def ensure_trained(plan: RunPlan, runtime: Runtime) -> tuple[dict, bool]:
               "epochs": result.epochs_done, "iterations": result.iterations,
               "checkpoint": "last.pt", "train_seconds_this_session": round(time.time() - t0, 1),
               "final_loss": (result.history[-1].get("loss") if result.history else None)}
-    write_json(plan.dir / RUN_FILE, record)
+    write_report_json(plan.dir / RUN_FILE, record)
     return record, True
 
 
@@ -502,4 +482,4 @@ def finite_or_none(v) -> float | None:
 __all__ = ["EXPERIMENT_FILE", "RunPlan", "RunOutcome", "Runtime", "apply_overrides",
            "check_recipe", "check_specs", "check_data", "evaluate_checkpoint", "execute",
            "parse_set", "prepare_experiment_folder", "read_experiment", "read_run_status",
-           "write_text_atomic", "dump_yaml", "say"]
+           "dump_yaml", "say"]

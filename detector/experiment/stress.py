@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from rawsight_format.atomic import atomic_write_text
+
 from ..errors import InputError
 from .report import (
     METRIC_TITLES,
@@ -44,7 +46,6 @@ from .runner import (
     read_experiment,
     read_json_file,
     say,
-    write_text_atomic,
 )
 
 SWEEP_FILE = "sweep.json"
@@ -141,7 +142,7 @@ def discover_runs(dirs: Sequence[str | os.PathLike]) -> list[RunRef]:
 
 def read_sweep(d: str | os.PathLike) -> SweepRef:
     """A ``synth sweep`` folder (its ``sweep.json`` and value datasets), checked."""
-    from ..data.canonical import inside
+    from rawsight_format.schema import inside
 
     d = Path(d)
     path = d / SWEEP_FILE
@@ -335,7 +336,7 @@ def write_reports(cfg: StressConfig, sweeps, runs, rows, run_rows, out: Path) ->
         md += [markdown_table(head, body), ""]
     md.append("Files: `stress.csv` (per value and model), `stress-runs.csv` (per run), "
               "`evals/RUN/SWEEP/VALUE/metrics.json`.")
-    files["md"] = write_text_atomic(out / "stress.md", "\n".join(md) + "\n")
+    files["md"] = atomic_write_text(out / "stress.md", "\n".join(md) + "\n")
     return files
 
 

@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from rawsight_format.atomic import atomic_write_text
+
 from ..errors import InputError
 from .presets import get_preset, kind_train_fields
 from .report import (
@@ -49,7 +51,6 @@ from .runner import (
     execute,
     prepare_experiment_folder,
     read_experiment,
-    write_text_atomic,
 )
 
 KINDS = ("rgb", "raw", "raw-cam")
@@ -252,7 +253,7 @@ def _input_label(cfg: Table1Config, kind: str) -> str:
 
 
 def write_reports(cfg: Table1Config, summary: dict, out: Path) -> dict[str, Path]:
-    from ..data.canonical import write_json
+    from rawsight_format.jsonio import write_report_json
 
     files = {}
     # -- table1-runs.csv ------------------------------------------------------------
@@ -290,7 +291,7 @@ def write_reports(cfg: Table1Config, summary: dict, out: Path) -> dict[str, Path
     cols += [f"paper_{m}" for m in METRICS] + ["objects"]
     files["csv"] = write_csv(out / "table1.csv", rows, cols)
     # -- table1.md --------------------------------------------------------------------
-    files["md"] = write_text_atomic(out / "table1.md", table1_markdown(cfg, summary))
+    files["md"] = atomic_write_text(out / "table1.md", table1_markdown(cfg, summary))
     # -- table1.png -------------------------------------------------------------------
     groups = [METRIC_TITLES[m] for m in METRICS]
     series = []
@@ -306,7 +307,7 @@ def write_reports(cfg: Table1Config, summary: dict, out: Path) -> dict[str, Path
         title=f"Table I: {', '.join(cfg.train)} -> {', '.join(cfg.test)} "
               f"(preset {cfg.preset}; mean ± std over seeds)",
         note="paper: PASCAL RAW, ResNet-50, 500 epochs, one run each (reference only)")
-    files["summary"] = write_json(out / "summary.json", summary)
+    files["summary"] = write_report_json(out / "summary.json", summary)
     return files
 
 
