@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 from fractions import Fraction
 from typing import Any
 
-CAMERA_KEYS = ("iso", "exposure_time_s", "f_number", "focal_length_mm")
+from .camera import CAMERA_KEYS
 COLOR_LETTERS = {0: "R", 1: "G", 2: "B", 3: "G"}
 
 

@@ -49,6 +49,8 @@ from typing import Any, Literal, Mapping, Sequence
 
 import numpy as np
 
+from rawsight_format.camera import is_camera_value, parse_camera_value
+
 from . import units
 from .errors import InputError
 
@@ -157,14 +159,18 @@ class Distribution:
 
     @classmethod
     def parse(cls, spec: Any, where: str, *, positive: bool = False) -> "Distribution":
+        """``positive``: a camera value, read as everywhere (``"1/500"`` works too)."""
         def num(v):
+            if positive:
+                if not is_camera_value(v):
+                    raise InputError(f"{where}: must be positive, got {v!r} (a number such "
+                                     "as 400 or 1/500)")
+                return parse_camera_value(v, where)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise InputError(f"{where}: {v!r} is not a finite number")
-            if positive and v <= 0:
-                raise InputError(f"{where}: must be positive, got {v!r}")
             return float(v)
 
-        if isinstance(spec, (int, float)) and not isinstance(spec, bool):
+        if isinstance(spec, (int, float, str)) and not isinstance(spec, bool):
             return cls("value", (num(spec),))
         if isinstance(spec, Mapping) and len(spec) == 1:
             (kind, arg), = spec.items()

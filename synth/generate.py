@@ -28,14 +28,14 @@ import copy
 import dataclasses
 import math
 import os
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from rawsight_format.jsonio import json_bytes, write_json
+from rawsight_format.jsonio import json_bytes, read_json, write_json
+from rawsight_format.schema import ID_RE
 from rawsight_format.version import rawsight_version
 
 from .dataset import DatasetWriter
@@ -435,16 +435,16 @@ def check_output_folder(out: Path) -> None:
 def prepare_folder(out: Path, state: Mapping[str, Any], *, force: bool, n: int,
                    ids: Sequence[str] | None = None) -> DatasetWriter:
     """Check an existing folder against ``state`` (config + seed), clean it, write the state."""
-    import json
-
     writer = DatasetWriter(out)
     manifest_path, state_path = out / "manifest.json", out / STATE_FILE
     previous = None
     for path in (state_path, manifest_path):
         if path.is_file():
             try:
-                previous = json.loads(path.read_text())
-            except (OSError, ValueError):
+                previous = read_json(path, "dataset state")
+            except InputError:
+                previous = None
+            if not isinstance(previous, dict):
                 previous = {"config": "unreadable"}
             break
     compatible = (previous is not None and _same(previous.get("config"), state["config"])
@@ -471,7 +471,7 @@ def prepare_folder(out: Path, state: Mapping[str, Any], *, force: bool, n: int,
         if (out / sub).is_dir():
             stray |= {p.name[: -len(ext)] for p in (out / sub).iterdir()
                       if p.name.endswith(ext) and not p.name.startswith(".")}
-    stray = sorted(i for i in stray - wanted if re.fullmatch(r"[A-Za-z0-9_.-]+", i))
+    stray = sorted(i for i in stray - wanted if ID_RE.fullmatch(i) and set(i) != {"."})
     committed = [i for i in stray if writer.is_complete(i)]
     if committed and not force:
         raise InputError(f"{out}: holds {len(committed)} item(s) beyond --n {n} (e.g. "

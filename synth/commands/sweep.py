@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from rawsight_format.camera import CAMERA_KEYS
+
 from .generate import add_common_arguments, build_job_from_args
 
 
@@ -18,7 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "sensor model per value; F-number and focal-length sweeps re-render.",
     )
     p.add_argument("--param", required=True,
-                   choices=("iso", "exposure_time_s", "f_number", "focal_length_mm"))
+                   choices=CAMERA_KEYS)
     p.add_argument("--values", required=True,
                    help="comma-separated values, e.g. 100,400,1600 or 1/1000,1/100")
     p.add_argument("--scenes", type=int, required=True, help="number of scenes")

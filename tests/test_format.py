@@ -1,0 +1,189 @@
+"""The format package: one camera parser, one writer and reader of each file, atomic writes."""
+
+from __future__ import annotations
+
+import ast
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rawsight_format.atomic import atomic_path, atomic_write_bytes, remove_temporaries
+from rawsight_format.camera import CameraSettings, parse_camera_value
+from rawsight_format.coco import coco_dataset
+from rawsight_format.errors import InputError
+from rawsight_format.manifest import build_manifest, read_manifest, split_ids
+from rawsight_format.schema import CATEGORIES, FORMAT, FORMAT_VERSION
+from rawsight_format.voc import VocAnnotation, VocObject, parse_voc, voc_xml
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+# --------------------------------------------------------------------------- camera values
+
+@pytest.mark.parametrize("value, expected", [
+    ("1/500", 0.002), (" 1/500 ", 0.002), ("0.002", 0.002), (400, 400.0), ("400", 400.0),
+    (np.float32(0.5), 0.5), (np.int64(100), 100.0), (2.8, 2.8)])
+def test_camera_values_parse_the_same_everywhere(value, expected):
+    assert parse_camera_value(value, "x") == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("value", ["abc", "1/0", "-1", "0", float("nan"), float("inf"), True,
+                                   None, [400], "1/-5"])
+def test_bad_camera_values_are_one_sentence_naming_the_key(value):
+    with pytest.raises(InputError, match=r"^meta/a\.json: iso is .*need a positive finite"):
+        parse_camera_value(value, "iso", "meta/a.json")
+
+
+def test_every_reader_of_camera_values_takes_a_fraction():
+    from detector.data.camera import camera_vector
+    from detector.engine.evaluate import parse_bins
+    from synth.exposure import parse_exposure_config
+    from synth.sweep import parse_values
+
+    cam = {"iso": np.float32(400), "exposure_time_s": "1/500", "f_number": 8,
+           "focal_length_mm": np.float64(35)}
+    assert camera_vector(cam).tolist() == [400.0, 0.002, 8.0, 35.0]  # np.float32 accepted
+    assert CameraSettings.from_mapping(cam).exposure_time_s == 0.002
+    assert parse_bins(["exposure_time_s=1/500,1/30"])["exposure_time_s"] == (0.002, 1 / 30)
+    assert parse_values("1/500,1/30", "exposure_time_s") == (0.002, 1 / 30)
+    rule = parse_exposure_config({"mode": "fixed", "exposure_time_s": "1/500", "iso": 100,
+                                  "f_number": 8})
+    assert rule.exposure_time_s.values == (0.002,)
+    with pytest.raises(InputError, match="--bins 'iso=100,-4': iso is '-4'"):
+        parse_bins(["iso=100,-4"])
+    with pytest.raises(InputError, match="no f_number"):
+        CameraSettings.from_mapping({"iso": 1, "exposure_time_s": 1, "focal_length_mm": 1})
+
+
+# --------------------------------------------------------------------------- files
+
+def annotation() -> VocAnnotation:
+    return VocAnnotation("a.png", 60, 40, 3, [
+        VocObject("car", (0.0, 2.0, 10.0, 40.0)),
+        VocObject("person", (20.0, 4.0, 24.0, 20.0), difficult=True, truncated=True,
+                  occluded=True)], folder="rawsight",
+        source={"database": "db & co", "annotation": "a", "image": "i"})
+
+
+def test_voc_bytes_are_pinned_and_read_back():
+    xml = voc_xml(annotation()).decode()
+    assert xml.startswith("<annotation>\n\t<folder>rawsight</folder>\n\t<filename>a.png</filename>"
+                          "\n\t<source>\n\t\t<database>db &amp; co</database>\n")
+    assert "\t\t<bndbox>\n\t\t\t<xmin>1</xmin>\n\t\t\t<ymin>3</ymin>\n\t\t\t<xmax>10</xmax>" in xml
+    assert xml.endswith("\t</object>\n</annotation>\n")
+    back = parse_voc(xml.encode())
+    assert back == annotation()
+    with pytest.raises(InputError, match="object 1: box .* must be 4 finite numbers"):
+        voc_xml(VocAnnotation("a.png", 6, 4, objects=[VocObject("car", (0, 0, float("nan"), 1))]))
+
+
+def test_coco_conventions():
+    coco = coco_dataset(["a"], {"a": annotation()}, {"a": "rgb/a.png"})
+    assert [c["supercategory"] for c in coco["categories"]] == ["vehicle", "person", "vehicle"]
+    easy, hard = coco["annotations"]
+    assert (easy["iscrowd"], "ignore" in easy) == (0, False)
+    assert (hard["iscrowd"], hard["ignore"], hard["truncated"], hard["occluded"]) == (1, 1, 1, 1)
+    assert hard["bbox"] == [20.0, 4.0, 4.0, 16.0] and hard["area"] == 64.0
+    assert coco["info"]["version"] == str(FORMAT_VERSION)
+
+
+def test_manifest_reader_accepts_old_prepare_manifests_and_checks_splits(tmp_path):
+    m = build_manifest(["a", "b"], source="synth", config={}, seed=0,
+                       splits={"train": ["a"], "test": ["b"]}, per_category={"car": 2},
+                       version="x")
+    assert m["splits"] == {"train": "splits/train.txt", "test": "splits/test.txt"}
+    assert m["counts"]["objects"] == 2 and m["counts"]["splits"] == {"train": 1, "test": 1}
+    (tmp_path / "manifest.json").write_text(json.dumps(m))
+    assert read_manifest(tmp_path)["ids"] == ["a", "b"]
+    # written by detector prepare before the splits key was settled
+    old = {"format": FORMAT, "format_version": 1, "source": "pascalraw", "ids": ["a"],
+           "config": {"splits": ["train", "test"]}, "counts": {"objects": {"car": 1}}}
+    (tmp_path / "manifest.json").write_text(json.dumps(old))
+    assert read_manifest(tmp_path)["source"] == "pascalraw"
+    (tmp_path / "manifest.json").write_text(json.dumps(dict(old, splits={"x": "../etc"})))
+    with pytest.raises(InputError, match="split 'x' names '../etc'"):
+        read_manifest(tmp_path)
+
+
+def test_one_split_rule_with_groups():
+    ids = [f"{s}_c{j}" for s in ("000", "001", "002", "003", "004") for j in (0, 1)]
+    groups = [i.split("_")[0] for i in ids]
+    s = split_ids(ids, 3, groups=groups)
+    assert len(s["test"]) == 2 and s["test"][0].split("_")[0] == s["test"][1].split("_")[0]
+    assert split_ids(list(reversed(ids)), 3, groups=list(reversed(groups))) == s
+    with pytest.raises(InputError, match=r"test fraction must be in \[0, 1\)"):
+        split_ids(ids, 0, test_fraction=1.0)
+
+
+def test_atomic_path_leaves_the_old_file_or_the_new(tmp_path):
+    target = atomic_write_bytes(tmp_path / "f.json", b"old")
+    with pytest.raises(KeyboardInterrupt):
+        with atomic_path(target) as tmp:
+            tmp.write_bytes(b"half")
+            raise KeyboardInterrupt
+    assert target.read_bytes() == b"old" and [p.name for p in tmp_path.iterdir()] == ["f.json"]
+    (tmp_path / ".f.json.0123.tmp").write_bytes(b"x")
+    (tmp_path / ".plot.png.0123.tmp.png").write_bytes(b"x")
+    (tmp_path / ".hidden").write_bytes(b"kept")
+    assert sorted(p.name for p in remove_temporaries([tmp_path])) == \
+        [".f.json.0123.tmp", ".plot.png.0123.tmp.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".hidden", "f.json"]
+
+
+def test_synth_and_the_fixtures_write_the_same_format(tmp_path):
+    from fixtures_canonical import make_canonical_dataset
+
+    from synth.dataset import DatasetWriter
+
+    fixture = make_canonical_dataset(tmp_path / "fixture", n=3, size=(24, 32))
+    writer = DatasetWriter(tmp_path / "synth")
+    writer.write_item("000000", mosaic=np.full((24, 32), 100, np.uint16), cfa_pattern="RGGB",
+                      black_level=64, white_level=4095, meta={},
+                      camera={"iso": 100, "exposure_time_s": "1/100", "f_number": 8,
+                              "focal_length_mm": 35},
+                      objects=[{"class": "car", "box": [1, 1, 9, 7], "difficult": True}])
+    writer.finalize(["000000"], config={}, seed=0)
+    a, b = (json.loads((d / "manifest.json").read_text()) for d in (fixture, writer.root))
+    assert set(a) == set(b) and set(a["counts"]) == set(b["counts"])
+    ca, cb = (json.loads((d / "coco.json").read_text()) for d in (fixture, writer.root))
+    assert ca["categories"] == cb["categories"] and set(ca) == set(cb)
+    assert {k for ann in ca["annotations"] for k in ann} <= {k for k in cb["annotations"][0]}
+    assert {c["id"]: c["name"] for c in cb["categories"]} == CATEGORIES
+
+
+# --------------------------------------------------------------------------- one writer
+
+def calls_and_imports(path: Path):
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute):
+            owner = node.func.value
+            yield f"{getattr(owner, 'id', '?')}.{node.func.attr}"
+        if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "version" and \
+                node.args and getattr(node.args[0], "value", None) == "rawsight":
+            yield "the rawsight version lookup"
+        elif isinstance(node, ast.Import):
+            yield from (f"import {a.name}" for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            yield from (f"from {node.module} import {a.name}" for a in node.names)
+        elif isinstance(node, ast.Constant) and node.value == FORMAT:
+            yield "the format name"
+
+
+def test_only_the_format_package_renames_files_or_writes_the_format():
+    """Atomic renames, temp files, XML, the format's name and the version live in one place."""
+    banned = {"os.replace", "os.rename", "tempfile.mkstemp", "import xml.etree.ElementTree",
+              "from xml.sax.saxutils import escape", "the rawsight version lookup",
+              "the format name"}
+    found = []
+    for package in ("synth", "detector", "benchmarks"):
+        for path in sorted((ROOT / package).rglob("*.py")):
+            hits = banned & set(calls_and_imports(path))
+            found += [f"{path.relative_to(ROOT)}: {h}" for h in sorted(hits)]
+    assert found == []
+    # and the check can fail: the format package itself does these things
+    inside = {h for p in (ROOT / "rawsight_format").rglob("*.py") for h in calls_and_imports(p)}
+    assert {"os.replace", "import xml.etree.ElementTree", "the format name",
+            "the rawsight version lookup"} <= inside
