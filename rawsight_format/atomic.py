@@ -56,9 +56,8 @@ def atomic_path(path: str | os.PathLike, suffix: str = TEMP_SUFFIX) -> Iterator[
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically; returns ``path`` as a :class:`Path`."""
     path = Path(path)
-    with atomic_path(path) as tmp:
-        with open(tmp, "xb") as fh:
-            fh.write(data)
+    with atomic_path(path) as tmp, open(tmp, "xb") as fh:
+        fh.write(data)
     return path
 
 

@@ -119,10 +119,9 @@ def test_one_split_rule_with_groups():
 
 def test_atomic_path_leaves_the_old_file_or_the_new(tmp_path):
     target = atomic_write_bytes(tmp_path / "f.json", b"old")
-    with pytest.raises(KeyboardInterrupt):
-        with atomic_path(target) as tmp:
-            tmp.write_bytes(b"half")
-            raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt), atomic_path(target) as tmp:
+        tmp.write_bytes(b"half")
+        raise KeyboardInterrupt
     assert target.read_bytes() == b"old" and [p.name for p in tmp_path.iterdir()] == ["f.json"]
     (tmp_path / ".f.json.0123.tmp").write_bytes(b"x")
     (tmp_path / ".plot.png.0123.tmp.png").write_bytes(b"x")
