@@ -295,7 +295,7 @@ def validate_config(config: Mapping, source: str = "config") -> dict:
     >>> validate_config({"camera": {"f_number": [0.5, 8]}})
     Traceback (most recent call last):
     ...
-    synth.errors.InputError: config: camera.f_number = [0.5, 8] is not allowed; allowed: [min, max] (or one value) with both numbers in [0.95, 64] and min <= max
+    rawsight_format.errors.InputError: config: camera.f_number = [0.5, 8] is not allowed; allowed: [min, max] (or one value) with both numbers in [0.95, 64] and min <= max
     """
     if not isinstance(config, Mapping):
         raise InputError(f"{source}: the config must be a mapping of sections, got "

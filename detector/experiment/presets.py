@@ -31,7 +31,7 @@ preset: 9 runs x (12 x 3.7 min + 0.5 min) = about 7.5 h of one core, 3.8 h with 
 >>> get_preset("gpu")
 Traceback (most recent call last):
 ...
-detector.errors.InputError: unknown preset 'gpu'; presets: cpu-small, paper, smoke
+rawsight_format.errors.InputError: unknown preset 'gpu'; presets: cpu-small, paper, smoke
 """
 
 from __future__ import annotations
