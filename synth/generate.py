@@ -28,14 +28,17 @@ import copy
 import dataclasses
 import math
 import os
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .dataset import DatasetWriter, atomic_write_json, json_bytes, rawsight_version
+from rawsight_format.jsonio import json_bytes, read_json, write_json
+from rawsight_format.schema import ID_RE
+from rawsight_format.version import rawsight_version
+
+from .dataset import DatasetWriter
 from .errors import InputError
 from .exposure import (ExposureRule, check_rule_against_profile, choose_exposure,
                        incident_equivalent_luminance, meter_luminance, parse_exposure_config,
@@ -432,16 +435,16 @@ def check_output_folder(out: Path) -> None:
 def prepare_folder(out: Path, state: Mapping[str, Any], *, force: bool, n: int,
                    ids: Sequence[str] | None = None) -> DatasetWriter:
     """Check an existing folder against ``state`` (config + seed), clean it, write the state."""
-    import json
-
     writer = DatasetWriter(out)
     manifest_path, state_path = out / "manifest.json", out / STATE_FILE
     previous = None
     for path in (state_path, manifest_path):
         if path.is_file():
             try:
-                previous = json.loads(path.read_text())
-            except (OSError, ValueError):
+                previous = read_json(path, "dataset state")
+            except InputError:
+                previous = None
+            if not isinstance(previous, dict):
                 previous = {"config": "unreadable"}
             break
     compatible = (previous is not None and _same(previous.get("config"), state["config"])
@@ -468,7 +471,7 @@ def prepare_folder(out: Path, state: Mapping[str, Any], *, force: bool, n: int,
         if (out / sub).is_dir():
             stray |= {p.name[: -len(ext)] for p in (out / sub).iterdir()
                       if p.name.endswith(ext) and not p.name.startswith(".")}
-    stray = sorted(i for i in stray - wanted if re.fullmatch(r"[A-Za-z0-9_.-]+", i))
+    stray = sorted(i for i in stray - wanted if ID_RE.fullmatch(i) and set(i) != {"."})
     committed = [i for i in stray if writer.is_complete(i)]
     if committed and not force:
         raise InputError(f"{out}: holds {len(committed)} item(s) beyond --n {n} (e.g. "
@@ -477,7 +480,7 @@ def prepare_folder(out: Path, state: Mapping[str, Any], *, force: bool, n: int,
         writer.remove_partial(i)
     writer.clean_temporaries()
     try:
-        atomic_write_json(state_path, dict(state))
+        write_json(state_path, dict(state))
     except OSError as exc:
         raise InputError(f"{out}: cannot write to the output folder ({exc.strerror or exc})") from None
     return writer

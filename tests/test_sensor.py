@@ -231,7 +231,7 @@ def test_bad_physical_inputs_are_clear_errors():
         model.expose(-uniform(10.0, (4, 4)), cam, rng)
     with pytest.raises(InputError, match="ISO 50 is outside the nikon-d3200 range 100..12800"):
         model.expose(uniform(10.0, (4, 4)), CameraSettings(50, 0.01, 8, 35), rng)
-    with pytest.raises(InputError, match="exposure_time_s must be a positive"):
+    with pytest.raises(InputError, match="exposure_time_s is -0.01; need a positive"):
         CameraSettings(100, -0.01, 8, 35)
     with pytest.raises(InputError, match="outside the nikon-d3200 range"):
         model.expose(uniform(10.0, (4, 4)), CameraSettings(100, 60.0, 8, 35), rng)
@@ -302,7 +302,7 @@ def test_centre_weighted_metering_favours_the_centre():
 def test_dng_round_trip_through_rawpy_and_detector_inspect(tmp_path):
     import rawpy
 
-    from detector.rawmeta import read_raw_metadata
+    from rawsight_format.rawmeta import read_raw_metadata
     from synth.dng import write_dng
 
     model = model_of("nikon-d3200")
