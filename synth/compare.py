@@ -25,10 +25,8 @@ A panel either side cannot fill (raw files carry no labels) has distance ``null`
 
 from __future__ import annotations
 
-import json
 import math
 import os
-import re
 from collections import Counter, defaultdict
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -44,7 +42,6 @@ from .errors import InputError
 
 RAW_EXTENSIONS = (".dng", ".nef", ".cr2", ".cr3", ".rw2", ".arw", ".orf", ".raf", ".pef", ".srw")
 LEVEL_BINS = 256
-ID_RE = re.compile(r"^[A-Za-z0-9_.-]+$")
 COMPARE_FORMAT = "rawsight-compare"
 
 
@@ -62,46 +59,31 @@ class Item:
     labelled: bool = False
 
 
-def inside(root: Path, rel: Any, where: str) -> Path:
-    """``root / rel`` for a relative path read from a file, refusing one that escapes root."""
-    if not isinstance(rel, str) or not rel or os.path.isabs(rel):
-        raise InputError(f"{where}: {rel!r} is not a relative path")
-    path = (root / rel).resolve()
-    if root.resolve() not in path.parents:
-        raise InputError(f"{where}: {rel!r} points outside the dataset folder")
-    return path
-
-
 def read_dataset(root: str | os.PathLike, report: Callable[[str], None] = lambda s: None
                  ) -> list[Item]:
-    """The items of a canonical dataset (``manifest.json`` ids, ``meta/ID.json`` each).
+    """The items of a canonical dataset, read through :mod:`rawsight_format`.
 
-    This is the one place that reads the dataset format here (meta files only), so that it
-    can follow the shared format package. An unreadable manifest raises; an item whose
-    meta file is bad is reported (one sentence naming the file) and skipped.
+    An unreadable manifest raises; an item whose meta file is bad is reported (one sentence
+    naming the file) and skipped.
     """
+    from rawsight_format.folder import read_item_meta
+    from rawsight_format.manifest import read_manifest
+
     root = Path(root)
-    try:
-        manifest = json.loads((root / "manifest.json").read_text())
-        ids = list(manifest["ids"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise InputError(f"{root / 'manifest.json'}: not a readable dataset manifest ({exc})") from None
     items = []
-    for item_id in ids:
-        if not isinstance(item_id, str) or not ID_RE.match(item_id) or item_id in (".", ".."):
-            raise InputError(f"{root / 'manifest.json'}: invalid item id {item_id!r}")
-        meta_path = root / "meta" / f"{item_id}.json"
+    for item_id in read_manifest(root)["ids"]:
         try:
-            meta = json.loads(meta_path.read_text())
-            if not isinstance(meta, dict):
-                raise TypeError("not a JSON object")
+            meta, raw_path, _ = read_item_meta(root, item_id)
             objects = [(str(o.get("class")), [float(v) for v in o.get("box", [])])
                        for o in meta.get("objects") or [] if len(o.get("box", [])) == 4]
-        except (OSError, ValueError, TypeError, AttributeError) as exc:
-            report(f"skipped: {meta_path}: cannot read the meta file ({exc})")
+        except InputError as exc:
+            report(f"skipped: {exc}")
             continue
-        items.append(Item(name=item_id, raw_path=inside(root, meta.get("raw_file"), str(meta_path)),
-                          meta=meta, objects=objects, labelled=True))
+        except (ValueError, TypeError, AttributeError) as exc:
+            report(f"skipped: {root / 'meta' / (item_id + '.json')}: bad objects ({exc})")
+            continue
+        items.append(Item(name=item_id, raw_path=raw_path, meta=meta, objects=objects,
+                          labelled=True))
     return items
 
 
@@ -318,7 +300,7 @@ def compare(a: str | os.PathLike, b: str | os.PathLike, out: str | os.PathLike, 
             min_images: int = 1, block: int = 8, plot: bool = True,
             report: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
     """Compare two sources; write ``compare.json`` (and ``compare.png``) into ``out``."""
-    from .dataset import atomic_write_json
+    from rawsight_format.jsonio import write_json
 
     stats = {}
     for side, src in (("a", a), ("b", b)):
@@ -331,7 +313,7 @@ def compare(a: str | os.PathLike, b: str | os.PathLike, out: str | os.PathLike, 
     result["distances"] = {k: v["distance"] for k, v in result["panels"].items()}
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_json(out / "compare.json", result)
+    write_json(out / "compare.json", result)
     if plot:
         from .compare_report import plot_report
 

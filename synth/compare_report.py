@@ -109,7 +109,7 @@ def plot_report(result: Mapping[str, Any], path: str | os.PathLike, dpi: int = 7
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .dataset import atomic_write_bytes
+    from rawsight_format.atomic import atomic_write_bytes
 
     panels = result["panels"]
     fig, axes = plt.subplots(2, 5, figsize=(17, 6.4))

@@ -9,7 +9,6 @@ import pytest
 from synth.calibration.testframes import write_smooth_dataset
 from synth.cli import main as synth_main
 from synth.compare import compare, read_source
-from synth.errors import InputError
 from synth.profiles import load_profile
 
 UNCHANGED_BY_LIGHT = ("clipped_black", "clipped_white", "iso", "exposure_time_s", "f_number",
@@ -82,8 +81,10 @@ def test_paths_in_meta_files_never_escape(fixtures, tmp_path):
     meta = json.loads(meta_path.read_text())
     meta["raw_file"] = "../../etc/passwd"
     meta_path.write_text(json.dumps(meta))
-    with pytest.raises(InputError, match="outside the dataset folder"):
-        read_source(evil)
+    said = []
+    items = read_source(evil, said.append)
+    assert "000000" not in [i.name for i in items] and len(items) == len(read_source(a)) - 1
+    assert len(said) == 1 and "000000.json" in said[0] and "leaves the dataset folder" in said[0]
 
 
 def test_bad_item_is_reported_and_skipped(fixtures, tmp_path):

@@ -169,21 +169,20 @@ def build_profile(images: Sequence[RawImage], curves: Mapping[float, IsoCurves],
 
 
 def write_profile(path: str | os.PathLike, data: Mapping[str, Any]) -> Path:
-    """Write the profile YAML (temporary name, then rename) and check it loads."""
+    """Write the profile YAML (temporary name, then rename) once the temporary loads."""
     import yaml
 
-    from ..dataset import atomic_write_bytes
+    from rawsight_format.atomic import atomic_path
 
     path = Path(path)
     text = ("# Written by synth calibrate. Fields with 'files' and 'residual' were estimated\n"
             "# from the raw files; the rest come from the base profile with their sources.\n")
     text += yaml.safe_dump(dict(data), sort_keys=False, width=100, allow_unicode=True)
-    check = path.with_name(f".{path.name}.check.yaml")
-    atomic_write_bytes(check, text.encode())
-    try:
-        load_profile(check)
-    except InputError as exc:
-        check.unlink()
-        raise InputError(f"{path}: the calibrated profile would not load ({exc}); not written") from None
-    os.replace(check, path)
+    with atomic_path(path, suffix=".tmp.yaml") as tmp:
+        tmp.write_text(text, encoding="utf-8")
+        try:
+            load_profile(tmp)
+        except InputError as exc:
+            raise InputError(f"{path}: the calibrated profile would not load ({exc}); "
+                             "not written") from None
     return path

@@ -17,11 +17,12 @@ from typing import Any
 
 import numpy as np
 
+from rawsight_format.camera import CAMERA_KEYS
+
 from ..errors import InputError
 from ..profiles import CFA_PATTERNS, CHANNEL_INDEX
 
 CHANNELS = "RGB"
-CAMERA_KEYS = ("iso", "exposure_time_s", "f_number", "focal_length_mm")
 #: More raw values than this share above the white level means corrupt image data.
 MAX_ABOVE_WHITE = 0.001
 
