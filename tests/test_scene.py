@@ -243,9 +243,9 @@ def test_object_meshes_match_their_parameters(scenes):
 
 def test_three_car_styles_have_distinct_shapes():
     rng = np.random.default_rng(0)
-    from synth.scene import _sample_car
+    from synth.scene.objects import sample_car_shape
 
-    dims = {st: _sample_car(rng, {}, st) for st in ("sedan", "suv", "van")}
+    dims = {st: sample_car_shape(rng, st) for st in ("sedan", "suv", "van")}
     assert dims["sedan"]["height_m"] < dims["suv"]["height_m"] < dims["van"]["height_m"]
     assert dims["van"]["cabin_end"] - dims["van"]["cabin_start"] > \
         dims["sedan"]["cabin_end"] - dims["sedan"]["cabin_start"]

@@ -1,0 +1,580 @@
+"""Seeded sampling of a street scene from a validated config (no Mitsuba here).
+
+:func:`sample_scene` draws every random choice from ONE ``numpy.random.Generator`` that
+the caller passes in, in a fixed order: the street, the sun and sky, the camera, then the
+objects (cars, bicycles with their riders, pedestrians, street lamps, sidewalk
+distractors, buildings) and last the focus distance. Same config + same seed gives the
+same scene (and, through the renderer, the same bytes). Changing the order of any draw
+changes every dataset: ``tests/test_scene.py`` pins it.
+
+>>> from synth.scene.config import load_scene_config
+>>> cfg = load_scene_config()
+>>> a = sample_scene(cfg, np.random.default_rng(7), seed=7)
+>>> b = sample_scene(cfg, np.random.default_rng(7), seed=7)
+>>> a == b and a.seed == 7 and len(a.targets()) > 0
+True
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import sky as skymod
+from ..units import radiance_from_luminance
+from .data import CameraSpec, Lighting, Material, Pose, Scene, SceneObject, SpotLight, Street
+from .objects import (
+    bicycle_materials,
+    car_materials,
+    choose_weighted,
+    count_in,
+    hsv_color,
+    jitter_color,
+    person_materials,
+    sample_bicycle_shape,
+    sample_car_shape,
+    sample_person_shape,
+    srgb_to_linear,
+    uniform_in,
+)
+from .placement import Placer
+
+#: Objects further than this along the street from the camera get no street lamp (m).
+LAMP_RANGE_M = 150.0
+#: Objects are placed within this distance along the street from the camera (m).
+PLACEMENT_RANGE_M = 200.0
+
+
+# --------------------------------------------------------------------------- street, sky, camera
+def _sample_street(rng: np.random.Generator, street_cfg: Mapping) -> Street:
+    lanes = count_in(rng, street_cfg["lanes"])
+    lane_width_m = uniform_in(rng, street_cfg["lane_width_m"])
+    asphalt = jitter_color(rng, (0.075, 0.075, 0.08), 0.15)
+    centre_line = "dashed_white" if lanes > 1 else "none"
+    if lanes > 1 and rng.uniform() < 0.35:
+        centre_line = "double_yellow" if rng.uniform() < 0.6 else "solid_white"
+    crosswalk_z_m = None
+    if rng.uniform() < street_cfg["crosswalk_probability"]:
+        crosswalk_z_m = float(rng.uniform(8.0, 40.0))
+    sidewalk = jitter_color(rng, srgb_to_linear((0.62, 0.61, 0.58)), 0.12)
+    return Street(
+        lanes=lanes, lane_width_m=lane_width_m,
+        sidewalk_width_m=uniform_in(rng, street_cfg["sidewalk_width_m"]),
+        curb_height_m=uniform_in(rng, street_cfg["curb_height_m"]),
+        length_m=float(street_cfg["length_m"]),
+        z_start_m=-0.3 * float(street_cfg["length_m"]), center_line=centre_line,
+        crosswalk_z_m=crosswalk_z_m,
+        materials={
+            "asphalt": Material("matte", asphalt),
+            "marking": Material("matte", jitter_color(rng, (0.62, 0.62, 0.6), 0.05)),
+            "marking_yellow": Material("matte", jitter_color(rng, (0.62, 0.42, 0.04), 0.05)),
+            "sidewalk": Material("matte", sidewalk),
+            "curb": Material("matte", jitter_color(rng, sidewalk, 0.1)),
+            "ground": Material("matte", jitter_color(rng, (0.05, 0.07, 0.03), 0.2)),
+        },
+    )
+
+
+def _sample_sun_and_sky(rng: np.random.Generator, lighting_cfg: Mapping) -> dict:
+    """The :class:`Lighting` fields of the sun and sky (lamps and headlights come later)."""
+    kind = choose_weighted(rng, lighting_cfg["kinds"])
+    azimuth_deg = uniform_in(rng, lighting_cfg["sun_azimuth_deg"])
+    turbidity = uniform_in(rng, lighting_cfg["turbidity"])
+    elevation_range = lighting_cfg["sun_elevation_deg"]
+    if kind == "sunsky":
+        elevation_deg = uniform_in(rng, elevation_range)
+        sky_lux = skymod.clear_sky_diffuse_lux(elevation_deg, turbidity)
+        sun = tuple(float(v) for v in skymod.sun_irradiance(elevation_deg, turbidity))
+        sky_model = "clear"
+    elif kind == "overcast":
+        elevation_deg = uniform_in(rng, [max(elevation_range[0], 5.0),
+                                         max(elevation_range[1], 5.0)])
+        sky_lux = uniform_in(rng, lighting_cfg["overcast_illuminance_lux"], log=True)
+        sun = (0.0, 0.0, 0.0)
+        sky_model = "overcast"
+    else:
+        elevation_deg = -18.0
+        sky_luminance = uniform_in(rng, lighting_cfg["night_sky_luminance_cd_m2"], log=True)
+        sky_lux = math.pi * sky_luminance * 0.85  # a near-uniform sky: E ~ pi L
+        sun = (0.0, 0.0, 0.0)
+        sky_model = "night"
+    return {"kind": kind, "sky_model": sky_model, "sun_elevation_deg": float(elevation_deg),
+            "sun_azimuth_deg": float(azimuth_deg % 360.0), "turbidity": float(turbidity),
+            "sky_illuminance_lux": float(sky_lux), "sun_irradiance": sun}
+
+
+def _sample_camera_pose(rng: np.random.Generator, camera_cfg: Mapping, mode: str,
+                        street: Street) -> tuple[np.ndarray, np.ndarray, float]:
+    """``(position, forward, roll_rad)``: on the car's roof in a lane driving towards
+    +z, or in a pedestrian's hand on a sidewalk, turned towards the road."""
+    if mode == "car_mounted":
+        pose_cfg = camera_cfg["car_mounted"]
+        lanes = [i for i in range(street.lanes) if street.lane_heading_sign(i) > 0]
+        lane = lanes[int(rng.integers(len(lanes)))]
+        x = street.lane_centre_x(lane) + float(rng.normal(0.0, 0.2))
+        position = np.array([x, uniform_in(rng, pose_cfg["height_m"]), 0.0])
+        yaw = math.radians(uniform_in(rng, pose_cfg["yaw_deg"]))
+        pitch = math.radians(uniform_in(rng, pose_cfg["pitch_deg"]))
+        forward = np.array([math.sin(yaw) * math.cos(pitch), math.sin(pitch),
+                            math.cos(yaw) * math.cos(pitch)])
+        return position, forward, 0.0
+    pose_cfg = camera_cfg["handheld"]
+    side = 1.0 if rng.uniform() < 0.5 else -1.0
+    along = 1.0 if rng.uniform() < 0.75 else -1.0
+    sidewalk_m = street.sidewalk_width_m
+    x = side * (street.road_width_m / 2 + rng.uniform(0.3, max(0.35, sidewalk_m - 0.3)))
+    position = np.array([x, street.curb_height_m + uniform_in(rng, pose_cfg["height_m"]), 0.0])
+    yaw = math.radians(uniform_in(rng, pose_cfg["yaw_deg"]))
+    pitch = math.radians(uniform_in(rng, pose_cfg["pitch_deg"]))
+    # Turn from the street axis towards the road (towards -side in x).
+    forward = np.array([-side * math.sin(yaw) * math.cos(pitch), math.sin(pitch),
+                        along * math.cos(yaw) * math.cos(pitch)])
+    return position, forward, math.radians(uniform_in(rng, pose_cfg["roll_deg"]))
+
+
+def _sample_camera(rng: np.random.Generator, camera_cfg: Mapping, street: Street) -> CameraSpec:
+    mode = choose_weighted(rng, camera_cfg["modes"])
+    up = (0.0, 1.0, 0.0)
+    position, forward, roll = _sample_camera_pose(rng, camera_cfg, mode, street)
+    forward /= np.linalg.norm(forward)
+    if roll:
+        right = np.cross(forward, np.array(up))
+        right /= np.linalg.norm(right)
+        true_up = np.cross(right, forward)
+        up = tuple(float(v) for v in true_up * math.cos(roll) + right * math.sin(roll))
+    return CameraSpec(
+        focal_length_mm=uniform_in(rng, camera_cfg["focal_length_mm"]),
+        sensor_width_mm=float(camera_cfg["sensor_width_mm"]),
+        sensor_height_mm=float(camera_cfg["sensor_height_mm"]),
+        f_number=uniform_in(rng, camera_cfg["f_number"], log=True),
+        focus_distance_m=10.0,  # set once the objects are known
+        exposure_time_s=uniform_in(rng, camera_cfg["exposure_time_s"], log=True),
+        position_m=tuple(float(v) for v in position),
+        look_at_m=tuple(float(v) for v in position + 10.0 * forward),
+        up=up, mode=mode,
+    )
+
+
+# --------------------------------------------------------------------------- objects
+@dataclass
+class _SceneBuilder:
+    """What the object samplers share: the generator, street, camera and placer, the
+    objects and spot lights so far and the next instance id (1-based)."""
+
+    rng: np.random.Generator
+    street: Street
+    camera: CameraSpec
+    placer: Placer
+    objects: list[SceneObject] = field(default_factory=list)
+    spots: list[SpotLight] = field(default_factory=list)
+    next_object_id: int = 1
+
+    def __post_init__(self):
+        self.half_road_m = self.street.road_width_m / 2
+        self.curb_m = self.street.curb_height_m
+        self.camera_position = np.asarray(self.camera.position_m)
+        street, camera_z = self.street, self.camera_position[2]
+        self.z_min_m = max(street.z_start_m + 5.0, camera_z - PLACEMENT_RANGE_M)
+        self.z_max_m = min(street.z_start_m + street.length_m - 5.0,
+                           camera_z + PLACEMENT_RANGE_M)
+
+    def new_id(self) -> int:
+        object_id = self.next_object_id
+        self.next_object_id += 1
+        return object_id
+
+    def ground_y(self, x: float) -> float:
+        """Ground height at ``x``: the curb's on the sidewalks, 0 on the road."""
+        return self.curb_m if abs(x) > self.half_road_m else 0.0
+
+    def random_z(self) -> float:
+        return float(self.rng.uniform(self.z_min_m, self.z_max_m))
+
+    def sidewalk_x(self, side: float, inset_m: float, far_inset_m: float,
+                   min_width_m: float) -> float:
+        """An ``x`` on the sidewalk of ``side`` (+1 / -1), between ``inset_m`` from the
+        curb and ``far_inset_m`` from the sidewalk's outer edge."""
+        span_m = max(min_width_m, self.street.sidewalk_width_m - far_inset_m)
+        return side * (self.half_road_m + self.rng.uniform(inset_m, span_m))
+
+
+def _velocity(speed_m_s: float, yaw_deg: float) -> tuple[float, float, float]:
+    heading_rad = math.radians(yaw_deg)
+    return (speed_m_s * math.sin(heading_rad), 0.0, speed_m_s * math.cos(heading_rad))
+
+
+def _headlights(rng: np.random.Generator, lighting_cfg: Mapping, car: SceneObject
+                ) -> list[SpotLight]:
+    """The two headlights of a car with its lights on (4 degrees below the horizon)."""
+    candela = uniform_in(rng, lighting_cfg["headlight_intensity_cd"], log=True)
+    intensity = tuple(float(v) for v in radiance_from_luminance(candela, (1.0, 0.97, 0.92)))
+    heading_rad = math.radians(car.pose.yaw_deg)
+    x, _, z = car.pose.position_m
+    length_m, width_m = car.params["length_m"], car.params["width_m"]
+    forward = np.array([math.sin(heading_rad), 0.0, math.cos(heading_rad)])
+    right = np.array([math.cos(heading_rad), 0.0, -math.sin(heading_rad)])
+    beam = forward * math.cos(math.radians(4.0)) \
+        + np.array([0.0, -math.sin(math.radians(4.0)), 0.0])
+    lights = []
+    for side in (-1.0, 1.0):
+        position = np.array([x, 0.0, z]) + forward * (length_m / 2 + 0.05) \
+            + right * side * (width_m / 2 - 0.3)
+        position[1] = 0.62 + car.params["clearance_m"] * 0.5
+        lights.append(SpotLight(tuple(float(v) for v in position), tuple(float(v) for v in beam),
+                                intensity, float(candela), 35.0, 20.0, car.id))
+    return lights
+
+
+def _add_cars(build: _SceneBuilder, car_cfg: Mapping, lighting_cfg: Mapping, night: bool,
+              car_lights: tuple) -> None:
+    """Moving cars in a lane, parked cars at the curb; lights on at night (moving cars
+    always, parked ones by ``parked_lights_on_fraction``)."""
+    rng, street = build.rng, build.street
+    for _ in range(count_in(rng, car_cfg["count"])):
+        style = choose_weighted(rng, car_cfg["styles"])
+        params = sample_car_shape(rng, style)
+        moving = rng.uniform() < car_cfg["moving_fraction"]
+        length_m, width_m = params["length_m"], params["width_m"]
+        if moving:
+            lane = int(rng.integers(street.lanes))
+
+            def sample_xz(lane=lane):
+                return street.lane_centre_x(lane) + float(rng.normal(0.0, 0.15)), build.random_z()
+        else:
+            side = 1.0 if rng.uniform() < 0.5 else -1.0
+            lane = 0 if side < 0 else street.lanes - 1
+
+            def sample_xz(side=side, width_m=width_m):
+                gap_m = rng.uniform(0.15, 0.45)
+                return side * (build.half_road_m - width_m / 2 - gap_m), build.random_z()
+        heading_sign = street.lane_heading_sign(lane)
+
+        def sample_yaw(heading_sign=heading_sign):
+            return (0.0 if heading_sign > 0 else 180.0) + float(rng.normal(0.0, 1.5))
+
+        spot = build.placer.place(sample_xz, length_m / 2 + 0.4, width_m / 2 + 0.2, sample_yaw,
+                                  params["height_m"], lambda x: 0.0, car_cfg["distance_m"])
+        if spot is None:
+            continue
+        x, y, z, yaw = spot
+        lights_on = night and (moving or rng.uniform() < lighting_cfg["parked_lights_on_fraction"])
+        params["lights_on"] = bool(lights_on)
+        speed_m_s = uniform_in(rng, car_cfg["speed_m_s"]) if moving else 0.0
+        car = SceneObject(build.new_id(), "car", "car", Pose((x, y, z), yaw),
+                          _velocity(speed_m_s, yaw), params,
+                          car_materials(rng, car_lights if lights_on else None))
+        build.objects.append(car)
+        if lights_on:
+            build.spots.extend(_headlights(rng, lighting_cfg, car))
+
+
+def _add_bicycles(build: _SceneBuilder, bicycle_cfg: Mapping, person_cfg: Mapping) -> None:
+    """Ridden bicycles near the curb (each with a rider, the next id) and parked ones on
+    the sidewalks; placed before pedestrians so that the lanes stay free for them."""
+    rng, street = build.rng, build.street
+    for _ in range(count_in(rng, bicycle_cfg["count"])):
+        params = sample_bicycle_shape(rng)
+        ridden = rng.uniform() < bicycle_cfg["ridden_fraction"]
+        side = 1.0 if rng.uniform() < 0.5 else -1.0
+        if ridden:
+            heading_sign = street.lane_heading_sign(0 if side < 0 else street.lanes - 1)
+
+            def sample_xz(side=side):
+                return side * (build.half_road_m - rng.uniform(0.5, 1.1)), build.random_z()
+
+            def sample_yaw(heading_sign=heading_sign):
+                return (0.0 if heading_sign > 0 else 180.0) + float(rng.normal(0.0, 4.0))
+        else:
+            def sample_xz(side=side):
+                return build.sidewalk_x(side, 0.4, 0.4, 0.45), build.random_z()
+
+            def sample_yaw():
+                return float(rng.choice([0.0, 180.0, 90.0, -90.0])) + float(rng.normal(0.0, 10.0))
+        spot = build.placer.place(sample_xz, params["wheelbase_m"] / 2 + 0.45, 0.35, sample_yaw,
+                                  1.1 if not ridden else 1.6, build.ground_y,
+                                  bicycle_cfg["distance_m"])
+        if spot is None:
+            continue
+        x, y, z, yaw = spot
+        speed_m_s = uniform_in(rng, bicycle_cfg["speed_m_s"]) if ridden else 0.0
+        velocity = _velocity(speed_m_s, yaw)
+        bicycle_id = build.new_id()
+        build.objects.append(SceneObject(bicycle_id, "bicycle", "bicycle", Pose((x, y, z), yaw),
+                                         velocity, params, bicycle_materials(rng)))
+        if ridden:
+            rider = sample_person_shape(rng, uniform_in(rng, person_cfg["height_m"]), "riding")
+            rider["bicycle"] = {k: params[k] for k in (
+                "wheel_radius_m", "wheelbase_m", "seat_height_m", "bar_height_m",
+                "bar_width_m", "crank_phase", "frame")}
+            build.objects.append(SceneObject(build.new_id(), "person", "person",
+                                             Pose((x, y, z), yaw), velocity, rider,
+                                             person_materials(rng), rides=bicycle_id))
+
+
+def _add_pedestrians(build: _SceneBuilder, person_cfg: Mapping) -> None:
+    """People on the sidewalks (mostly walking along the street) or crossing the road."""
+    rng = build.rng
+    for _ in range(count_in(rng, person_cfg["count"])):
+        height_m = uniform_in(rng, person_cfg["height_m"])
+        walking = rng.uniform() < person_cfg["walking_fraction"]
+        crossing = rng.uniform() < person_cfg["crossing_fraction"]
+        params = sample_person_shape(rng, height_m, "walking" if walking else "standing")
+        if crossing:
+            def sample_xz():
+                return (float(rng.uniform(-build.half_road_m + 0.5, build.half_road_m - 0.5)),
+                        build.random_z())
+
+            def sample_yaw():
+                return float(rng.choice([90.0, -90.0])) + float(rng.normal(0.0, 12.0))
+        else:
+            def sample_xz():
+                side = 1.0 if rng.uniform() < 0.5 else -1.0
+                return build.sidewalk_x(side, 0.35, 0.35, 0.4), build.random_z()
+
+            def sample_yaw():
+                if rng.uniform() < 0.7:
+                    return float(rng.choice([0.0, 180.0])) + float(rng.normal(0.0, 10.0))
+                return float(rng.uniform(-180.0, 180.0))
+        spot = build.placer.place(sample_xz, 0.35, 0.35, sample_yaw, height_m, build.ground_y,
+                                  person_cfg["distance_m"])
+        if spot is None:
+            continue
+        x, y, z, yaw = spot
+        speed_m_s = uniform_in(rng, person_cfg["speed_m_s"]) if walking else 0.0
+        build.objects.append(SceneObject(build.new_id(), "person", "person", Pose((x, y, z), yaw),
+                                         _velocity(speed_m_s, yaw), params,
+                                         person_materials(rng)))
+
+
+def _add_street_lamps(build: _SceneBuilder, lighting_cfg: Mapping, lamps_on: bool
+                      ) -> float | None:
+    """A row of street lamps on each curb (distractors; emitting when ``lamps_on``).
+    Returns the illuminance below a lamp (lux) when they are on, else None."""
+    rng = build.rng
+    spacing_m = uniform_in(rng, lighting_cfg["lamp_spacing_m"])
+    lamp_height_m = uniform_in(rng, lighting_cfg["lamp_height_m"])
+    lamp_cd = uniform_in(rng, lighting_cfg["lamp_intensity_cd"], log=True)
+    lamp_colour = (1.0, 0.93, 0.82) if rng.uniform() < 0.6 else (1.0, 0.68, 0.32)  # LED / sodium
+    head_area_m2 = 0.55 * 0.22
+    lamp_emission = tuple(float(v) for v in radiance_from_luminance(lamp_cd / head_area_m2,
+                                                                    lamp_colour))
+    for side in (-1.0, 1.0):
+        first_z_m = float(rng.uniform(0.0, spacing_m))
+        arm_m = float(rng.uniform(1.0, 2.2))
+        for k in range(int((build.z_max_m - build.z_min_m) / spacing_m) + 1):
+            z = build.z_min_m + first_z_m + k * spacing_m
+            if z > build.z_max_m or abs(z - build.camera_position[2]) > LAMP_RANGE_M:
+                continue
+            x = side * (build.half_road_m + 0.45)
+            if not build.placer.reserve(x, z, 0.3, 0.3, 0.0):
+                continue
+            lens = Material("lamp", (0.8, 0.8, 0.75), lamp_emission) if lamps_on \
+                else Material("plastic", (0.7, 0.7, 0.68))
+            build.objects.append(SceneObject(
+                build.new_id(), None, "street_lamp",
+                Pose((x, build.curb_m, z), 90.0 if side < 0 else -90.0),
+                params={"height_m": lamp_height_m, "arm_m": arm_m, "radius_m": 0.07,
+                        "head_size_m": [0.55, 0.12, 0.22]},
+                materials={"pole": Material("metal", (0.32, 0.33, 0.34)),
+                           "head": Material("plastic", (0.25, 0.25, 0.26)),
+                           "lens": lens}))
+    return lamp_cd / lamp_height_m ** 2 if lamps_on else None
+
+
+def _add_poles(build: _SceneBuilder, count: int, sample_xz) -> None:
+    rng = build.rng
+    for _ in range(count):
+        params = {"height_m": float(rng.uniform(2.2, 4.0)),
+                  "radius_m": float(rng.uniform(0.03, 0.08)),
+                  "sign": bool(rng.uniform() < 0.6),
+                  "sign_size_m": [float(rng.uniform(0.4, 0.8)), float(rng.uniform(0.4, 0.8))]}
+        spot = build.placer.place(sample_xz, 0.25, 0.25, lambda: float(rng.uniform(-180, 180)),
+                                  params["height_m"], build.ground_y, [1.0, 120.0])
+        if spot is None:
+            continue
+        x, y, z, yaw = spot
+        pole = Material("metal", jitter_color(rng, (0.35, 0.36, 0.37), 0.2))
+        sign = Material("plastic", hsv_color(rng.uniform(), rng.uniform(0.3, 1.0),
+                                             rng.uniform(0.4, 0.95)))
+        build.objects.append(SceneObject(build.new_id(), None, "pole", Pose((x, y, z), yaw),
+                                         params=params, materials={"pole": pole, "sign": sign}))
+
+
+def _add_boxes(build: _SceneBuilder, count: int, sample_xz) -> None:
+    rng = build.rng
+    for _ in range(count):
+        shape = "cylinder" if rng.uniform() < 0.4 else "box"
+        size_m = [float(rng.uniform(0.4, 1.2)), float(rng.uniform(0.5, 1.4)),
+                  float(rng.uniform(0.4, 1.2))]
+        spot = build.placer.place(sample_xz, size_m[2] / 2 + 0.1, size_m[0] / 2 + 0.1,
+                                  lambda: float(rng.uniform(-180, 180)), size_m[1],
+                                  build.ground_y, [1.0, 100.0])
+        if spot is None:
+            continue
+        x, y, z, yaw = spot
+        colour = hsv_color(rng.uniform(), rng.uniform(0.0, 0.8), rng.uniform(0.15, 0.8))
+        surface = Material("plastic" if rng.uniform() < 0.5 else "matte", colour)
+        build.objects.append(SceneObject(build.new_id(), None, "box", Pose((x, y, z), yaw),
+                                         params={"size_m": size_m, "shape": shape},
+                                         materials={"surface": surface}))
+
+
+def _add_vegetation(build: _SceneBuilder, count: int, sample_xz) -> None:
+    rng = build.rng
+    for _ in range(count):
+        tree = rng.uniform() < 0.5
+        radius_m = float(rng.uniform(1.2, 2.8) if tree else rng.uniform(0.4, 1.1))
+        params = {"tree": bool(tree), "radius_m": radius_m,
+                  "trunk_height_m": float(rng.uniform(1.8, 3.5)) if tree else 0.0,
+                  "squash": float(rng.uniform(0.6, 1.0)),
+                  "bumps": [[float(v) for v in rng.normal(0.0, 1.0, 3)]
+                            + [float(rng.uniform(0.05, 0.25))] for _ in range(8)]}
+        half_size_m = 0.3 if tree else radius_m
+        spot = build.placer.place(sample_xz, half_size_m, half_size_m,
+                                  lambda: float(rng.uniform(-180, 180)), 2 * radius_m,
+                                  build.ground_y, [2.0, 120.0])
+        if spot is None:
+            continue
+        x, y, z, yaw = spot
+        leaves = Material("matte", jitter_color(rng, (0.045, 0.09, 0.025), 0.25))
+        trunk = Material("matte", jitter_color(rng, (0.08, 0.05, 0.03), 0.2))
+        build.objects.append(SceneObject(build.new_id(), None, "vegetation",
+                                         Pose((x, y, z), yaw), params=params,
+                                         materials={"leaves": leaves, "trunk": trunk}))
+
+
+def _add_sidewalk_distractors(build: _SceneBuilder, distractor_cfg: Mapping) -> None:
+    """Poles with signs, boxes / bins and trees / bushes on the sidewalks."""
+    rng = build.rng
+
+    def sample_xz():
+        side = 1.0 if rng.uniform() < 0.5 else -1.0
+        return build.sidewalk_x(side, 0.3, 0.2, 0.35), build.random_z()
+
+    _add_poles(build, count_in(rng, distractor_cfg["poles"]), sample_xz)
+    _add_boxes(build, count_in(rng, distractor_cfg["boxes"]), sample_xz)
+    _add_vegetation(build, count_in(rng, distractor_cfg["vegetation"]), sample_xz)
+
+
+def _add_buildings(build: _SceneBuilder, street_cfg: Mapping, per_side: list, night: bool,
+                   window_emission: tuple) -> None:
+    """A row of blocks behind each sidewalk, from behind the camera along the street;
+    windows lit at night."""
+    rng = build.rng
+    for side in (-1.0, 1.0):
+        count = count_in(rng, per_side)
+        next_z_m = build.camera_position[2] - float(rng.uniform(10.0, 40.0))
+        for _ in range(count):
+            width_m = float(rng.uniform(8.0, 25.0))
+            depth_m = float(rng.uniform(8.0, 16.0))
+            height_m = uniform_in(rng, street_cfg["building_height_m"])
+            setback_m = uniform_in(rng, street_cfg["building_setback_m"])
+            x = side * (build.half_road_m + build.street.sidewalk_width_m + setback_m
+                        + depth_m / 2)
+            centre_z_m = next_z_m + width_m / 2
+            next_z_m += width_m + float(rng.uniform(0.0, 6.0))
+            if centre_z_m - width_m / 2 > build.z_max_m:
+                break
+            facade = hsv_color(rng.uniform(0.0, 0.15), rng.uniform(0.05, 0.45),
+                               rng.uniform(0.35, 0.85)) if rng.uniform() < 0.7 \
+                else jitter_color(rng, srgb_to_linear((0.55, 0.55, 0.55)), 0.2)
+            lit = bool(night)
+            build.objects.append(SceneObject(
+                build.new_id(), None, "building",
+                Pose((x, build.curb_m, centre_z_m), 90.0 if side < 0 else -90.0),
+                params={"width_m": width_m, "depth_m": depth_m, "height_m": height_m,
+                        "floor_height_m": float(rng.uniform(2.8, 3.6)),
+                        "window_frac": [float(rng.uniform(0.35, 0.65)),
+                                        float(rng.uniform(0.4, 0.65))],
+                        "bay_m": float(rng.uniform(2.0, 3.5)),
+                        "lit_fraction": float(rng.uniform(0.1, 0.5)) if lit else 0.0,
+                        "lit_pattern": int(rng.integers(0, 2**31 - 1))},
+                materials={"facade": Material("matte", facade),
+                           "window": Material("window",
+                                              jitter_color(rng, (0.02, 0.025, 0.03), 0.2)),
+                           "window_lit": Material("lamp", (0.7, 0.6, 0.45), window_emission)
+                           if lit else Material("window", (0.02, 0.025, 0.03)),
+                           "roof": Material("matte", jitter_color(rng, (0.15, 0.15, 0.15), 0.2))}))
+
+
+def _focus_distance_m(build: _SceneBuilder, camera_cfg: Mapping) -> float:
+    """On a target (the nearest, or a random one), else a sampled distance (>= 0.3 m)."""
+    rng = build.rng
+    targets = [o for o in build.objects if o.cls is not None]
+    forward = build.camera.frame()[0]
+    if targets and rng.uniform() < camera_cfg["focus_on_object_fraction"]:
+        depths = []
+        for target in targets:
+            height_m = target.params.get("height_m", 1.2)
+            centre = np.asarray(target.pose.position_m) + np.array([0.0, 0.5 * height_m, 0.0])
+            depths.append(float((centre - build.camera_position) @ forward))
+        depths = [d for d in depths if d > 0.5]
+        if depths:
+            focus_m = min(depths) if rng.uniform() < 0.6 else float(rng.choice(depths))
+        else:
+            focus_m = uniform_in(rng, camera_cfg["focus_distance_m"], log=True)
+    else:
+        focus_m = uniform_in(rng, camera_cfg["focus_distance_m"], log=True)
+    return float(max(focus_m, 0.3))
+
+
+# --------------------------------------------------------------------------- the scene
+def _lamps_on(sun_and_sky: Mapping, lighting_cfg: Mapping) -> bool:
+    """Street lamps (and car lights) are on at night or below ``lamps_on_below_lux``."""
+    horizontal_sun = max(math.sin(math.radians(sun_and_sky["sun_elevation_deg"])), 0.0)
+    return sun_and_sky["kind"] == "night" or (
+        sun_and_sky["sky_illuminance_lux"]
+        + skymod.illuminance_lux(sun_and_sky["sun_irradiance"]) * horizontal_sun
+        < lighting_cfg["lamps_on_below_lux"])
+
+
+def sample_scene(config: Mapping, rng: np.random.Generator, *, seed: int | None = None) -> Scene:
+    """Sample one street scene from a validated config (see
+    :func:`synth.scene.config.load_scene_config`).
+
+    Every random choice comes from ``rng`` in a fixed order. ``seed`` is only recorded
+    (``Scene.seed``; the CLI passes the seed it made ``rng`` from); when None an integer
+    is drawn from ``rng`` so every scene carries a render seed.
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError("rng must be a numpy.random.Generator")
+    if seed is None:
+        seed = int(rng.integers(0, 2**31 - 1))
+    objects_cfg, street_cfg, lighting_cfg, camera_cfg = (
+        config[k] for k in ("objects", "street", "lighting", "camera"))
+    street = _sample_street(rng, street_cfg)
+    sun_and_sky = _sample_sun_and_sky(rng, lighting_cfg)
+    camera = _sample_camera(rng, camera_cfg, street)
+    placer = Placer(camera, int(objects_cfg["placement_tries"]),
+                    float(objects_cfg["in_view_margin"]), float(objects_cfg["max_frame_fraction"]))
+    build = _SceneBuilder(rng, street, camera, placer)
+    lamps_on = _lamps_on(sun_and_sky, lighting_cfg)
+    night = sun_and_sky["kind"] == "night" or lamps_on
+    # Luminance of car lamps and lit windows: one value per scene (cd/m^2), so that the
+    # renderer merges all of them into few emitters.
+    car_lights = (
+        tuple(float(v) for v in radiance_from_luminance(float(rng.uniform(3e4, 8e4)),
+                                                        (1.0, 0.97, 0.92))),
+        tuple(float(v) for v in radiance_from_luminance(float(rng.uniform(300.0, 1500.0)),
+                                                        (1.0, 0.08, 0.05))),
+    )
+    window_emission = tuple(float(v) for v in radiance_from_luminance(
+        float(rng.uniform(5.0, 40.0)), (1.0, 0.85, 0.6)))
+
+    _add_cars(build, objects_cfg["car"], lighting_cfg, night, car_lights)
+    _add_bicycles(build, objects_cfg["bicycle"], objects_cfg["person"])
+    _add_pedestrians(build, objects_cfg["person"])
+    lamp_lux = _add_street_lamps(build, lighting_cfg, lamps_on)
+    _add_sidewalk_distractors(build, objects_cfg["distractors"])
+    _add_buildings(build, street_cfg, objects_cfg["distractors"]["buildings_per_side"], night,
+                   window_emission)
+    camera = dataclasses.replace(camera, focus_distance_m=_focus_distance_m(build, camera_cfg))
+
+    lighting = Lighting(lamps_on=bool(lamps_on), lamp_illuminance_lux=lamp_lux,
+                        spots=tuple(build.spots), **sun_and_sky)
+    return Scene(objects=tuple(build.objects), street=street, lighting=lighting, camera=camera,
+                 seed=int(seed))
