@@ -27,6 +27,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+from .backend import RenderBackend
 from .exposure import ExposureChoice, choose_exposure, locked_aperture_exposure
 
 STREAM_CAPTURE = 4
@@ -81,7 +82,7 @@ class SceneTask:
     threads: int | None = None
 
 
-def make_scene(task: SceneTask, renderer=None) -> dict[str, Any]:
+def make_scene(task: SceneTask, renderer: RenderBackend | None = None) -> dict[str, Any]:
     """Render one scene and write the captures the task asks for (every runner's function)."""
     import time
 

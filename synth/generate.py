@@ -35,6 +35,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .backend import RenderBackend, check_render_output
 from .dataset import DatasetWriter, atomic_write_json, json_bytes, rawsight_version
 from .errors import InputError
 from .exposure import (ExposureRule, check_rule_against_profile, choose_exposure,
@@ -226,7 +227,7 @@ def sample_item_scene(job: Job, index: int):
     return seed, sample_scene(job.scene_config, stream_rng(seed, STREAM_SCENE), seed=seed)
 
 
-def capture_item(job: Job, index: int, renderer, *, camera_changes: Mapping[str, Any] | None = None,
+def capture_item(job: Job, index: int, renderer: RenderBackend, *, camera_changes: Mapping[str, Any] | None = None,
                  auto_exposure: bool = True) -> Capture:
     """Sample, expose (meter a pre-render in auto mode) and render item ``index``."""
     seed, scene = sample_item_scene(job, index)
@@ -257,11 +258,10 @@ def capture_item(job: Job, index: int, renderer, *, camera_changes: Mapping[str,
                 details["incident_illuminance_lux"] = scene_illuminance_lux(scene)
             choice = dataclasses.replace(choice, details=details)
         scene = scene.with_camera(f_number=choice.f_number, exposure_time_s=choice.exposure_time_s)
-    result = renderer.render(scene, width=job.width, height=job.height, spp=job.spp, seed=rseed)
+    result = check_render_output(
+        renderer.render(scene, width=job.width, height=job.height, spp=job.spp, seed=rseed),
+        job.width, job.height, f"item {item_id(index)}: the renderer")
     radiance = np.asarray(result.radiance)
-    if radiance.shape != (job.height, job.width, 3):
-        raise InputError(f"item {item_id(index)}: the renderer returned radiance of shape "
-                         f"{radiance.shape}, expected {(job.height, job.width, 3)}")
     return Capture(index=index, seed=seed, scene=scene, exposure=choice, radiance=radiance,
                    labels=list(result.labels), stats=dict(result.stats or {}))
 
@@ -389,8 +389,10 @@ def raw_storage_record(frame, profile: SensorProfile) -> dict[str, Any]:
             "units": "stored value = mean DN of the averaged photosites x dn_scale, rounded"}
 
 
-def _renderer(renderer=None, scene_config: Mapping[str, Any] | None = None):
-    """The given renderer, or a new one set up from the scene config's render section."""
+def _renderer(renderer: RenderBackend | None = None,
+              scene_config: Mapping[str, Any] | None = None) -> RenderBackend:
+    """The given renderer, or a new Mitsuba one set up from the scene config's render
+    section."""
     if renderer is not None:
         return renderer
     from .render import Renderer
@@ -484,8 +486,8 @@ def prepare_folder(out: Path, state: Mapping[str, Any], *, force: bool, n: int,
 
 
 def generate_dataset(job: Job, out_dir: str | os.PathLike, n: int, *, workers: int = 1,
-                     ray_address: str | None = None, force: bool = False, renderer=None,
-                     progress: bool = True) -> dict[str, Any]:
+                     ray_address: str | None = None, force: bool = False,
+                     renderer: RenderBackend | None = None, progress: bool = True) -> dict[str, Any]:
     """Generate (or finish) a canonical dataset of ``n`` scenes in ``out_dir``.
 
     Each scene is rendered once and gives ``job.captures_per_scene`` items

@@ -1,5 +1,5 @@
 """Mitsuba 3 backend: renders a :class:`synth.scene.Scene` to linear HDR radiance, an
-instance-id image and labels.
+instance-id image and labels (a :class:`synth.backend.RenderBackend`).
 
 Units: the radiance is spectral radiance in :data:`synth.units.RADIANCE_UNIT`
 (W m^-2 sr^-1 nm^-1, averaged over each band). Emitters are given in the same unit: the
@@ -64,6 +64,7 @@ import numpy as np
 from . import assets
 from . import labels as labelmod
 from . import sky as skymod
+from .backend import RenderBackend
 from .determinism import (MAX_CHUNK_SPP, SIGNIFICANT_BITS, denoiser_guides,  # noqa: F401
                           jit_thread_count, round_significand, spp_chunks)
 from .errors import InputError
@@ -215,8 +216,8 @@ def noise_floor(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None,
     }
 
 
-class Renderer:
-    """Mitsuba 3 renderer (see the module docstring).
+class Renderer(RenderBackend):
+    """Mitsuba 3 renderer (see the module docstring): a :class:`synth.backend.RenderBackend`.
 
     Keeps the loaded Mitsuba module, shared BSDFs, integrators and one scene template per
     image size; re-rendering the same scene (for instance with new camera settings from

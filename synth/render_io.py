@@ -15,7 +15,7 @@ import numpy as np
 from .units import K_LUMINANCE, RADIANCE_UNIT, luminance_cd_m2
 
 if TYPE_CHECKING:
-    from .render import RenderResult
+    from .backend import RenderOutput
 
 CLASS_COLOURS = {"car": (255, 80, 60), "person": (60, 230, 90), "bicycle": (70, 160, 255)}
 
@@ -102,7 +102,7 @@ def draw_boxes(image: np.ndarray, labels: list) -> object:
     return im
 
 
-def write_render(result: RenderResult, scene, out_dir) -> dict[str, Path]:
+def write_render(result: RenderOutput, scene, out_dir) -> dict[str, Path]:
     """Write ``radiance.exr``, ``instances.png`` (16-bit), ``scene.json``, ``labels.json``
     and ``preview.png`` into ``out_dir`` (created); every file written atomically."""
     import io

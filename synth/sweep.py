@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
+from .backend import RenderBackend
 from .dataset import DatasetWriter, atomic_write_json
 from .errors import InputError
 from .generate import (Job, _limit_threads, _renderer, capture_item, check_output_folder,
@@ -177,7 +178,7 @@ class SweepTask:
     threads: int | None = None
 
 
-def make_sweep_scene(task: SweepTask, renderer=None) -> dict[str, Any]:
+def make_sweep_scene(task: SweepTask, renderer: RenderBackend | None = None) -> dict[str, Any]:
     """All values of one scene: one render (ISO / exposure) or one per value."""
     _limit_threads(task.threads)
     job, spec = task.job, task.spec
@@ -219,7 +220,7 @@ def make_sweep_scene(task: SweepTask, renderer=None) -> dict[str, Any]:
 
 def sweep(job: Job, spec: SweepSpec, out_dir: str | os.PathLike, scenes: int, *,
           workers: int = 1, ray_address: str | None = None, force: bool = False,
-          renderer=None, progress: bool = True) -> dict[str, Any]:
+          renderer: RenderBackend | None = None, progress: bool = True) -> dict[str, Any]:
     """Run a sweep of ``scenes`` scenes into ``out_dir`` (resumable like generate)."""
     if isinstance(scenes, bool) or not isinstance(scenes, int) or scenes < 1:
         raise InputError(f"--scenes must be a positive integer, got {scenes!r}")
