@@ -1,8 +1,20 @@
 """Same seed, same bytes: the renderer's guards against thread-schedule-dependent floats.
 
-Used by :mod:`synth.render` (see its module docstring and docs/rendering.md, "Same seed,
-same bytes"): scene updates (Embree BVH builds) on one Dr.Jit thread, power-of-two sample
-counts per ``mi.render`` call, and significand rounding of what the path tracer hands on.
+Used by :mod:`synth.render`, so that a render is the same whatever the process,
+kernel-cache state, thread or worker count (docs/rendering.md, "Same seed, same bytes";
+``tests/test_determinism.py``):
+
+- scene updates run with Dr.Jit's thread pool at one thread (:func:`jit_thread_count`):
+  Mitsuba builds Embree's BVH on that pool, and on several threads the tree (and which of
+  two triangles sharing an edge a ray hits) depends on thread scheduling;
+- every ``mi.render`` call takes a power-of-two sample count (:func:`spp_chunks`), so that
+  no pixel's samples straddle two of Dr.Jit's 16,384-lane blocks, whose atomic film sums
+  would otherwise be added in a schedule-dependent order;
+- the colour estimate and the denoiser's guides are rounded to :data:`SIGNIFICANT_BITS`
+  fraction bits (:func:`round_significand`: relative error <= 1.2e-4, ~800x below the
+  Monte Carlo noise of a raw 64-spp render) before the denoiser, or without denoising
+  before the sensor model, as a guard against any remaining ulp-level drift. Open Image
+  Denoise itself is deterministic on one kind of CPU, given the same inputs.
 """
 
 from __future__ import annotations

@@ -8,10 +8,9 @@ headlights as intensity (W sr^-1 nm^-1), so a white Lambertian patch lit by an i
 ``E`` has radiance ``E / pi`` and luminance ``E_lux / pi`` (see docs/rendering.md).
 
 How :meth:`Renderer.render` avoids JIT recompilation (Mitsuba issues #1134, #1533): the
-renderer keeps ONE loaded Mitsuba scene of fixed structure (a *template*:
-one mesh slot per material family, emitter slots, a sun, a sky map,
-spot-light slots; a persistent thin-lens sensor per image size) and fills it for every
-Scene through
+renderer keeps ONE loaded Mitsuba scene of fixed structure (a *template*: one mesh slot per
+material family, emitter slots, a sun, a sky map, spot-light slots; a persistent thin-lens
+sensor per image size) and fills it for every Scene (:mod:`synth.render_buffers`) through
 ``mi.traverse`` + ``params.update()``: vertex buffers are resized in place, colours and
 emission are per-vertex attributes read by shared BSDFs, and camera values are set as
 opaque Dr.Jit variables. The kernels compiled for the first scene are reused for every
@@ -33,27 +32,16 @@ Per render:
    for hit / miss and ``prim_index``, the triangle, mapped to ``SceneObject.id``).
 6. Labels (:mod:`synth.labels`).
 
-Same seed, same bytes, whatever the process, kernel-cache state, thread or worker count
-(docs/rendering.md, "Same seed, same bytes"; ``tests/test_determinism.py``):
-
-- scene updates run with Dr.Jit's thread pool at one thread (:func:`jit_thread_count`):
-  Mitsuba builds Embree's BVH on that pool, and on several threads the tree (and which of
-  two triangles sharing an edge a ray hits) depends on thread scheduling;
-- every ``mi.render`` call takes a power-of-two sample count (:func:`spp_chunks`), so that
-  no pixel's samples straddle two of Dr.Jit's 16,384-lane blocks, whose atomic film sums
-  would otherwise be added in a schedule-dependent order;
-- the colour estimate and the denoiser's guides are rounded to :data:`SIGNIFICANT_BITS`
-  fraction bits (:func:`round_significand`: relative error <= 1.2e-4, ~800x below the
-  Monte Carlo noise of a raw 64-spp render) before the denoiser, or without denoising
-  before the sensor model, as a guard against any remaining ulp-level drift. Open Image
-  Denoise itself is deterministic on one kind of CPU, given the same inputs.
+Same seed, same bytes, whatever the process, kernel-cache state, thread or worker count:
+scene updates on one Dr.Jit thread, power-of-two sample counts per ``mi.render`` call and
+rounded significands (:mod:`synth.determinism`; docs/rendering.md, "Same seed, same bytes";
+``tests/test_determinism.py``).
 
 Mitsuba is imported only when a :class:`Renderer` is made.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Mapping
@@ -61,61 +49,49 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import assets
 from . import labels as labelmod
-from . import sky as skymod
 from .backend import RenderBackend
-from .determinism import (MAX_CHUNK_SPP, SIGNIFICANT_BITS, denoiser_guides,  # noqa: F401
-                          jit_thread_count, round_significand, spp_chunks)
+from .determinism import (  # noqa: F401
+    MAX_CHUNK_SPP,
+    SIGNIFICANT_BITS,
+    denoiser_guides,
+    jit_thread_count,
+    round_significand,
+    spp_chunks,
+)
 from .errors import InputError
-from .render_io import (CLASS_COLOURS, draw_boxes, read_exr, tonemap_preview,  # noqa: F401
-                        write_exr, write_render)
-from .scene import MATERIAL_KINDS
-from .units import K_LUMINANCE, RADIANCE_UNIT, luminance_cd_m2
+from .render_buffers import (
+    EMPTY_FACES,
+    EMPTY_VERTICES,
+    GLOSSY_ATTRS,
+    SKY_TEXELS,
+    SLOTS,
+    TINY_WEIGHT,
+    emitter_weight,
+    gather_meshes,
+    id_mesh,
+    merge_group,
+    scene_key,
+    sky_map,
+    vertex_normals,
+)
+from .render_io import CLASS_COLOURS, draw_boxes, read_exr, tonemap_preview, write_exr, write_render  # noqa: F401
+from .render_sampling import denoise, mean_of_parts, plan_subframes, raw_noise
+from .units import RADIANCE_UNIT
 
 MAX_SIDE_PX = 8192
 MAX_SPP = 1 << 16
-SKY_TEXELS = (128, 256)  # (height, width) of the sky map
-NEAR_EMITTER_M = 40.0  # emitters closer than this to the camera are sampled more often
 AUX_SPP = 8  # samples per pixel of the albedo / normal pass (denoiser guides)
-TINY_WEIGHT = 1e-9
-# Shading slots: one mesh per (material kind, moving); emissive parts go to emitter slots
-# (constant-radiance area lights; a per-vertex radiance texture would cost ~0.4 s of host
-# reads per mi.render call on Mitsuba 3.9.1), grouped by emission value and distance.
-# Three BSDFs serve every material (fewer instances: less SIMD divergence in Dr.Jit's
-# virtual calls and less tracing); a material kind becomes per-vertex parameters:
-# kind -> (roughness, metallic, clearcoat) of the shared principled BSDF.
-GLOSSY = {
-    "paint": (0.28, 0.0, 1.0), "paint_metallic": (0.32, 0.65, 1.0), "paint_matte": (0.6, 0.0, 0.0),
-    "window": (0.04, 0.0, 0.0), "rubber": (0.85, 0.0, 0.0), "plastic": (0.4, 0.0, 0.0),
-    "metal": (0.3, 1.0, 0.0), "chrome": (0.06, 1.0, 0.0), "skin": (0.6, 0.0, 0.0),
-}
-DIFFUSE = ("cloth", "matte", "lamp")
-SLOTS = ("glossy", "diffuse", "glass")
-GLOSSY_ATTRS = ("vertex_roughness", "vertex_metallic", "vertex_clearcoat")
 EMITTER_SLOTS = 8  # at first; grown when a scene needs more
-assert set(GLOSSY) | set(DIFFUSE) | {"glass"} == set(MATERIAL_KINDS)
-
-
-def _family(kind: str) -> str:
-    return "glass" if kind == "glass" else ("diffuse" if kind in DIFFUSE else "glossy")
-# A degenerate triangle far below the ground: what an unused slot holds.
-_EMPTY_V = np.array([[0.0, -1e4, 0.0], [1e-3, -1e4, 0.0], [0.0, -1e4, 1e-3]])
-_EMPTY_F = np.array([[0, 1, 2]])
 
 
 @dataclass
 class RenderResult:
-    """What one render produces.
-
-    - ``radiance``: H x W x 3 float32, :data:`synth.units.RADIANCE_UNIT` (denoised when the
-      renderer denoises; see ``stats["denoised"]``).
-    - ``instances``: H x W uint16, 0 = background, else ``SceneObject.id``.
-    - ``labels``: list of label dicts (see :func:`synth.labels.compute_labels`).
-    - ``stats``: variant, reason, spp, width, height, seconds_render (inside ``mi.render``),
-      seconds_total, subframes, noise_floor, ...
-    - ``albedo`` / ``normal``: the AOVs fed to the denoiser (H x W x 3 float32), kept
-      when the renderer was made with ``keep_aovs=True``.
+    """What one Mitsuba render produces: a :class:`synth.backend.RenderOutput` (radiance
+    denoised when the renderer denoises, see ``stats["denoised"]``; ``stats``: variant,
+    reason, spp, seconds_render inside ``mi.render``, subframes, noise_floor, ...), plus
+    ``albedo`` / ``normal``, the denoiser's AOVs (H x W x 3 float32) when the renderer was
+    made with ``keep_aovs=True``.
     """
 
     radiance: np.ndarray
@@ -154,13 +130,6 @@ class _Template:
     triangles: int = 0
 
 
-def _scene_key(scene) -> str:
-    d = scene.to_dict()
-    d.pop("camera", None)
-    d.pop("seed", None)
-    return json.dumps(d, sort_keys=True)
-
-
 def _check_int(name: str, value, lo: int, hi: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:
         raise InputError(f"{name} = {value!r} is not allowed; allowed: an integer in [{lo}, {hi}]")
@@ -169,51 +138,6 @@ def _check_int(name: str, value, lo: int, hi: int) -> int:
 
 def _emitter_name(k: int) -> str:
     return f"emitter{k:02d}"
-
-
-def vertex_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """Area-weighted vertex normals (N x 3)."""
-    n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    out = np.zeros_like(v)
-    for k in range(3):
-        np.add.at(out, f[:, k], n)
-    length = np.linalg.norm(out, axis=1, keepdims=True)
-    return np.where(length > 0, out / np.maximum(length, 1e-30), np.array([0.0, 1.0, 0.0]))
-
-
-def noise_floor(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None,
-                n_a: int = 1, n_b: int = 1) -> dict:
-    """Monte Carlo noise of the sample-weighted mean of two independent renders.
-
-    ``a`` and ``b`` are unbiased estimates of the same image with ``n_a`` and ``n_b``
-    samples per pixel. The error of their mean ``m = (n_a a + n_b b) / (n_a + n_b)`` has
-    the distribution of ``(a - b) sqrt(n_a n_b) / (n_a + n_b)``, so the median of
-    ``|Y_a - Y_b| sqrt(n_a n_b) / (n_a + n_b) / Y_m`` (luminance) is the median
-    per-pixel relative error of ``m``. ``mask`` selects the pixels (default: all with
-    signal).
-
-    >>> rng = np.random.default_rng(0)
-    >>> grey = np.ones((300, 300, 3))  # a grey image with 10 % noise per render
-    >>> a = grey * (1 + rng.normal(0, 0.1, (300, 300, 1)))
-    >>> b = grey * (1 + rng.normal(0, 0.1, (300, 300, 1)))
-    >>> expected = 0.6745 * 0.1 / np.sqrt(2)  # median |error| of the mean of the two
-    >>> round(float(noise_floor(a, b)["median_rel_error"] / expected), 1)
-    1.0
-    """
-    ya = luminance_cd_m2(a)
-    yb = luminance_cd_m2(b)
-    ym = (n_a * ya + n_b * yb) / (n_a + n_b)
-    ok = ym > 1e-12 * max(float(np.abs(ym).max()), 1e-30)
-    if mask is not None:
-        ok &= mask
-    if not ok.any():
-        return {"median_rel_error": None, "p90_rel_error": None, "pixels": 0}
-    rel = np.abs(ya - yb)[ok] * (math.sqrt(n_a * n_b) / (n_a + n_b)) / ym[ok]
-    return {
-        "median_rel_error": round(float(np.median(rel)), 6),
-        "p90_rel_error": round(float(np.percentile(rel, 90)), 6),
-        "pixels": int(ok.sum()),
-    }
 
 
 class Renderer(RenderBackend):
@@ -371,10 +295,10 @@ class Renderer(RenderBackend):
         mi = self.mi
         d: dict = {"type": "scene"}
         for kind in SLOTS:
-            d[kind] = self._mesh(kind, _EMPTY_V, _EMPTY_F, kind=kind)
+            d[kind] = self._mesh(kind, EMPTY_VERTICES, EMPTY_FACES, kind=kind)
         for k in range(emitter_slots):
             name = _emitter_name(k)
-            d[name] = self._mesh(name, _EMPTY_V, _EMPTY_F, kind="diffuse", emitter=True)
+            d[name] = self._mesh(name, EMPTY_VERTICES, EMPTY_FACES, kind="diffuse", emitter=True)
         d["sun"] = {"type": "directional", "direction": [0.0, -1.0, 0.0],
                     "irradiance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}}
         sky = np.full((SKY_TEXELS[0], SKY_TEXELS[1], 3), 1e-3, np.float32)
@@ -386,7 +310,7 @@ class Renderer(RenderBackend):
                 "to_world": mi.ScalarTransform4f().look_at(origin=[0, -1e4, 0], target=[0, -1e4, 1], up=[0, 1, 0]),
             }
         mi_scene = mi.load_dict(d)
-        id_scene = mi.load_dict({"type": "scene", "ids": self._mesh("ids", _EMPTY_V, _EMPTY_F)})
+        id_scene = mi.load_dict({"type": "scene", "ids": self._mesh("ids", EMPTY_VERTICES, EMPTY_FACES)})
         return _Template(spot_slots, int(emitter_slots), mi_scene, mi.traverse(mi_scene),
                          id_scene, mi.traverse(id_scene))
 
@@ -418,38 +342,6 @@ class Renderer(RenderBackend):
             self._template_ = t
         return t
 
-    @staticmethod
-    def _gather(scene) -> tuple[dict, dict, list, list]:
-        """Meshes of the scene grouped for the template.
-
-        Returns ``(shading, emitting, per_object, street)``: shading groups per BSDF
-        family (:data:`SLOTS`), emitting groups keyed ``(emission, near the camera)``, world
-        meshes per object (for the id scene and labels) and the street's meshes.
-        """
-        cam_pos = np.asarray(scene.camera.position_m, np.float64)
-        shading: dict[str, list] = {s: [] for s in SLOTS}
-        emitting: dict[tuple, list] = {}
-
-        def add(mat, moving, v, f, vel):
-            if mat.emission is not None and max(mat.emission) > 0:
-                near = bool(np.linalg.norm(v.mean(axis=0) - cam_pos) < NEAR_EMITTER_M)
-                emitting.setdefault((tuple(mat.emission), near), []).append((v, f, mat, vel))
-            else:
-                shading[_family(mat.kind)].append((v, f, mat, vel))
-
-        street = []
-        for part, (v, f) in assets.street_mesh(scene.street).items():
-            add(scene.street.materials[part], False, v, f, None)
-            street.append((v, f))
-        per_object = []
-        for obj in scene.objects:
-            parts = assets.object_mesh(obj)
-            vel = np.asarray(obj.velocity_m_s, np.float64) if obj.moving else None
-            for part, (v, f) in parts.items():
-                add(obj.materials[part], obj.moving, v, f, vel)
-            per_object.append((obj, list(parts.values())))
-        return shading, emitting, per_object, street
-
     # ------------------------------------------------------------------ filling
     @staticmethod
     def _assign(params, key: str, value) -> None:
@@ -479,29 +371,10 @@ class Renderer(RenderBackend):
 
     def _fill(self, t: _Template, scene, gathered) -> None:
         """Put ``scene`` into the template (geometry, materials, lights)."""
-        mi = self.mi
         P = t.params
         cam_pos = np.asarray(scene.camera.position_m, np.float64)
         shading, emitting, per_object, street = gathered
         moving = []
-
-        def merged(items, glossy=False):
-            vs, fs, cols, vels, gl, n = [], [], [], [], [], 0
-            for v, f, mat, vel in items:
-                vs.append(v)
-                fs.append(f + n)
-                n += len(v)
-                cols.append(np.broadcast_to(np.asarray(mat.color, np.float32), (len(v), 3)))
-                vels.append(np.broadcast_to(np.zeros(3, np.float32) if vel is None
-                                            else np.asarray(vel, np.float32), (len(v), 3)))
-                if glossy:
-                    gl.append(np.broadcast_to(np.asarray(GLOSSY[mat.kind], np.float32), (len(v), 3)))
-            attrs = None
-            if glossy:
-                g = np.concatenate(gl)
-                attrs = {name: g[:, i] for i, name in enumerate(GLOSSY_ATTRS)}
-            return (np.concatenate(vs), np.concatenate(fs), np.concatenate(cols),
-                    np.concatenate(vels), attrs)
 
         def track(name, V, vel):
             if np.any(vel != 0):
@@ -512,43 +385,40 @@ class Renderer(RenderBackend):
             glossy = family == "glossy"
             if not items:
                 empty = {name: np.zeros(3) for name in GLOSSY_ATTRS} if glossy else None
-                self._set_mesh(P, family, _EMPTY_V, _EMPTY_F, np.zeros((3, 3)), empty)
+                self._set_mesh(P, family, EMPTY_VERTICES, EMPTY_FACES, np.zeros((3, 3)), empty)
                 continue
-            V, F, C, vel, attrs = merged(items, glossy)
+            V, F, C, vel, attrs = merge_group(items, glossy)
             self._set_mesh(P, family, V, F, C, attrs)
             track(family, V, vel)
         used = 0
         for (emission, _near), items in sorted(emitting.items(), key=lambda kv: str(kv[0])):
             name = _emitter_name(used)
             used += 1
-            V, F, C, vel, _ = merged(items)
+            V, F, C, vel, _ = merge_group(items)
             self._set_mesh(P, name, V, F, C)
-            P[f"{name}.emitter.radiance.value"] = mi.Color3f(*emission)
-            weight = 0.0  # ~ illuminance near the camera: favours near, bright lights
-            lum = float(luminance_cd_m2(np.asarray(emission)))
-            for v, f, _, _ in items:
-                a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
-                area = 0.5 * float(np.linalg.norm(np.cross(b - a, c - a), axis=1).sum())
-                weight += lum * area / max(float(np.sum((v.mean(axis=0) - cam_pos) ** 2)), 25.0)
-            P[f"{name}.emitter.sampling_weight"] = max(weight, TINY_WEIGHT)
+            P[f"{name}.emitter.radiance.value"] = self.mi.Color3f(*emission)
+            P[f"{name}.emitter.sampling_weight"] = emitter_weight(items, emission, cam_pos)
             track(name, V, vel)
         for k in range(used, t.emitter_slots):
             name = _emitter_name(k)
-            self._set_mesh(P, name, _EMPTY_V, _EMPTY_F, np.zeros((3, 3)))
-            P[f"{name}.emitter.radiance.value"] = mi.Color3f(0.0, 0.0, 0.0)
+            self._set_mesh(P, name, EMPTY_VERTICES, EMPTY_FACES, np.zeros((3, 3)))
+            P[f"{name}.emitter.radiance.value"] = self.mi.Color3f(0.0, 0.0, 0.0)
             P[f"{name}.emitter.sampling_weight"] = TINY_WEIGHT
+        self._fill_lights(t, scene.lighting, cam_pos)
+        P.update()
 
-        id_v, id_f, id_o, n = [], [], [], 0
-        for oid, meshes_k in [(0, street)] + [(obj.id, m) for obj, m in per_object]:
-            for v, f in meshes_k:
-                id_v.append(v)
-                id_f.append(f + n)
-                id_o.append(np.full(len(f), oid, np.int64))
-                n += len(v)
-        meshes = {obj.id: m for obj, m in per_object}
-        triangles = sum(len(f) for _, m in per_object for _, f in m)
+        id_v, id_f, t.face_object = id_mesh(street, per_object)
+        self._set_mesh(t.id_params, "ids", id_v, id_f)
+        t.id_params.update()
+        t.moving = moving
+        t.meshes = {obj.id: m for obj, m in per_object}
+        t.triangles = sum(len(f) for _, m in per_object for _, f in m)
+        t.key = scene_key(scene)
 
-        lt = scene.lighting
+    def _fill_lights(self, t: _Template, lt, cam_pos: np.ndarray) -> None:
+        """Sun, sky map and spot lights of the template (``params.update()`` left to the
+        caller)."""
+        mi, P = self.mi, t.params
         sin_h = max(math.sin(math.radians(lt.sun_elevation_deg)), 0.0)
         sun_on = lt.has_sun and sin_h > 0
         sun_dir = lt.sun_direction if sun_on else np.array([0.0, 1.0, 0.0])
@@ -557,19 +427,9 @@ class Renderer(RenderBackend):
             origin=[0.0, 0.0, 0.0], target=list(-sun_dir),
             up=[1.0, 0.0, 0.0] if abs(sun_dir[0]) < 0.9 else [0.0, 0.0, 1.0])
         P["sun.sampling_weight"] = max(lt.sun_illuminance_lux * sin_h, TINY_WEIGHT) if sun_on else TINY_WEIGHT
-        if lt.sky_illuminance_lux > 0:
-            bm = skymod.sky_bitmap(lt.sky_model, lt.sun_elevation_deg, lt.sun_azimuth_deg,
-                                   lt.sky_illuminance_lux, height=SKY_TEXELS[0], width=SKY_TEXELS[1])
-            below = skymod.latlong_directions(*SKY_TEXELS)[..., 1] <= 0
-            bm[below] = 0.12 * lt.illuminance_lux / math.pi / K_LUMINANCE  # lit ground
-            sky_w = lt.sky_illuminance_lux
-        else:  # no sky: a negligible, nearly black map (a zero map cannot be sampled)
-            bm = np.full((SKY_TEXELS[0], SKY_TEXELS[1], 3), 1e-12, np.float32)
-            sky_w = TINY_WEIGHT
-        bm = np.maximum(bm, 1e-12).astype(np.float32)
-        padded = np.concatenate([bm[:, -1:], bm, bm[:, :1]], axis=1)  # Mitsuba's wrap columns
-        P["sky.data"] = mi.TensorXf(padded)
-        P["sky.sampling_weight"] = max(sky_w, TINY_WEIGHT)
+        sky, sky_weight = sky_map(lt)
+        P["sky.data"] = mi.TensorXf(sky)
+        P["sky.sampling_weight"] = sky_weight
         for k in range(t.spot_slots):
             key = f"spot{k:03d}"
             if k < len(lt.spots):
@@ -586,15 +446,6 @@ class Renderer(RenderBackend):
             else:
                 P[f"{key}.intensity.value"] = mi.Color3f(0.0, 0.0, 0.0)
                 P[f"{key}.sampling_weight"] = TINY_WEIGHT
-        P.update()
-
-        self._set_mesh(t.id_params, "ids", np.concatenate(id_v), np.concatenate(id_f))
-        t.id_params.update()
-        t.face_object = np.concatenate(id_o)
-        t.moving = moving
-        t.meshes = meshes
-        t.triangles = triangles
-        t.key = _scene_key(scene)
 
     def _set_camera(self, t: _Sensors, camera) -> None:
         to_world = self.mi.ScalarTransform4f().look_at(
@@ -616,45 +467,18 @@ class Renderer(RenderBackend):
         t.params.update()
 
     # ------------------------------------------------------------------ motion planning
-    def blur_px(self, scene, width: int, height: int) -> float:
-        """Largest image-space displacement (px) of a moving object over the exposure."""
-        cam = scene.camera
-        t = cam.exposure_time_s
-        worst = 0.0
-        for obj in scene.objects:
-            if not obj.moving:
-                continue
-            h = float(obj.params.get("height_m", 1.0))
-            p = np.asarray(obj.pose.position_m) + np.array([0.0, 0.5 * h, 0.0])
-            v = np.asarray(obj.velocity_m_s)
-            uv, depth = cam.project(np.stack([p - v * t / 2, p + v * t / 2]), width, height)
-            if (depth > 0.1).all():
-                worst = max(worst, float(np.linalg.norm(uv[1] - uv[0])))
-        return worst
-
     def plan(self, scene, width: int, height: int, spp: int) -> tuple[int, list[list[int]], float]:
-        """Sub-frames and samples: ``(K, [[n_a, n_b] per sub-frame], blur_px)``.
-
-        K grows with the blur length (one sub-frame per ``subframe_blur_px``), capped by
-        ``max_subframes`` and by ``spp / 2``; the ``spp`` samples are split evenly.
-        """
-        blur = self.blur_px(scene, width, height)
-        k = max(1, math.ceil(blur / self.subframe_blur_px)) if blur > 0 else 1
-        k = min(k, self.max_subframes, max(1, spp // 2))
-        parts = 2 if spp >= 2 else 1
-        per = np.full(k * parts, spp // (k * parts), dtype=np.int64)
-        per[: spp - int(per.sum())] += 1
-        return k, per.reshape(k, parts).tolist(), blur
+        """Sub-frames and samples: ``(K, [[n_a, n_b] per sub-frame], blur_px)``
+        (:func:`synth.render_sampling.plan_subframes` with this renderer's settings)."""
+        return plan_subframes(scene, width, height, spp, self.subframe_blur_px,
+                              self.max_subframes)
 
     # ------------------------------------------------------------------ render
     def render(self, scene, *, width: int, height: int, spp: int, seed: int) -> RenderResult:
-        """Render ``scene`` (see the module docstring).
+        """Render ``scene`` (see the module docstring and :class:`synth.backend.RenderBackend`).
 
         Same inputs, same bytes, whatever the run, the Dr.Jit kernel cache's state or
-        Dr.Jit's thread count: scene updates run on one thread (:func:`jit_thread_count`;
-        Embree's BVH build is otherwise thread-schedule dependent), every ``mi.render``
-        call takes a power-of-two sample count (:func:`spp_chunks`) and the images handed
-        to the denoiser are rounded to :data:`SIGNIFICANT_BITS` (:func:`round_significand`).
+        Dr.Jit's thread count (:mod:`synth.determinism`).
         """
         width = _check_int("width", width, 4, MAX_SIDE_PX)
         height = _check_int("height", height, 4, MAX_SIDE_PX)
@@ -669,11 +493,11 @@ class Renderer(RenderBackend):
     def _render(self, scene, width: int, height: int, spp: int, seed: int,
                 threads: int) -> RenderResult:
         t_start = time.perf_counter()
-        key = _scene_key(scene)
+        key = scene_key(scene)
         t = self._template_
         reused = t is not None and t.key == key
         if not reused:
-            gathered = self._gather(scene)
+            gathered = gather_meshes(scene)
             t = self._template(scene, gathered[1])
             self._fill(t, scene, gathered)
         sens = self._sensors_for(width, height)
@@ -683,34 +507,18 @@ class Renderer(RenderBackend):
         k, counts, blur = self.plan(scene, width, height, spp)
         passes = self._passes(t, sens, scene, k, counts, seed, threads)
         acc, aux, ids = passes["colour"], passes["aux"], passes["ids"]
-        parts = len(acc)
-        n_parts = [sum(c[h] for c in counts) for h in range(parts)]
-        radiance = sum(a * (n / sum(n_parts)) for a, n in zip(acc, n_parts)).astype(np.float32)
-        bad = ~np.isfinite(radiance)
-        nonfinite = int(bad.any(axis=-1).sum())
-        radiance[bad] = 0.0
-        radiance = round_significand(np.maximum(radiance, 0.0))
+        radiance, n_parts, nonfinite = mean_of_parts(acc, counts)
         geometry = np.rint(ids[..., 0]) > 0  # a surface was hit (objects, street); not the sky
         tri = np.clip(np.rint(ids[..., 1]).astype(np.int64), 0, len(t.face_object) - 1)
         instances = np.where(geometry, t.face_object[tri], 0).astype(np.uint16)
-
-        noise: dict = {
-            "method": "median over pixels showing geometry of |Y_a - Y_b| sqrt(n_a n_b) / "
-                      "(n_a + n_b) / Y, with a and b two renders with independent seeds and "
-                      "n_a + n_b = spp samples (= median relative error of the image)",
-            "spp": spp,
-            "raw": None,
-        }
-        halves = None
-        if parts == 2:
-            halves = tuple(round_significand(np.nan_to_num(x).astype(np.float32)) for x in acc)
-            noise["raw"] = noise_floor(*halves, geometry, n_parts[0], n_parts[1])
+        noise, halves = raw_noise(acc, geometry, n_parts, spp)
 
         t0 = time.perf_counter()
         albedo = normal = None
         if self.denoise:
             albedo, normal = denoiser_guides(aux)
-            radiance = self._denoise(radiance, albedo, normal, halves, geometry, n_parts, noise)
+            radiance = denoise(radiance, albedo, normal, halves, geometry, n_parts, noise,
+                               self.measure_denoised_noise)
         seconds_denoise = time.perf_counter() - t0 if self.denoise else 0.0
         t_labels = time.perf_counter()
         labels = labelmod.compute_labels(instances, scene, t.meshes, **self.label_args)
@@ -790,27 +598,3 @@ class Renderer(RenderBackend):
         self._set_time(t, 0.0)
         out["ids"] = run(t.id_scene, sens.id_sensor, self._id_integrator, 1, 0)
         return out
-
-    def _denoise(self, radiance: np.ndarray, albedo: np.ndarray, normal: np.ndarray,
-                 halves: tuple | None, geometry: np.ndarray, n_parts: list,
-                 noise: dict) -> np.ndarray:
-        """The denoised radiance; with ``measure_denoised_noise`` (and two parts) also
-        records the denoised noise floor in ``noise``."""
-        import pyoidn
-
-        den = pyoidn.denoise(radiance, albedo, normal, hdr=True, quality="high")
-        if halves is not None and self.measure_denoised_noise:
-            da, db = (pyoidn.denoise(np.maximum(x, 0.0), albedo, normal, hdr=True,
-                                     quality="high") for x in halves)
-            half = noise_floor(da, db, geometry, n_parts[0], n_parts[1])
-            noise["denoised_parts"] = half
-            # The denoised parts have about spp/2 samples each; with residual noise
-            # falling as 1/sqrt(samples), the full-spp denoised image has about this
-            # noise (an estimate: a denoiser's error is not purely random).
-            if half["median_rel_error"] is not None:
-                noise["denoised"] = {
-                    "median_rel_error": half["median_rel_error"],
-                    "p90_rel_error": half["p90_rel_error"],
-                    "estimate": "same formula on the two denoised parts",
-                }
-        return np.maximum(np.nan_to_num(den, nan=0.0, posinf=0.0), 0.0).astype(np.float32)
