@@ -12,6 +12,7 @@
 This package re-exports their public names, so ``from synth.scene import Scene,
 sample_scene`` works.
 
+>>> import numpy as np
 >>> cfg = load_scene_config()
 >>> a = sample_scene(cfg, np.random.default_rng(7), seed=7)
 >>> b = sample_scene(cfg, np.random.default_rng(7), seed=7)
@@ -20,8 +21,6 @@ True
 """
 
 from __future__ import annotations
-
-import numpy as np  # noqa: F401  (the doctest above)
 
 from ..units import K_LUMINANCE
 from .config import (

@@ -5,7 +5,7 @@ the caller passes in, in a fixed order: the street, the sun and sky, the camera,
 objects (cars, bicycles with their riders, pedestrians, street lamps, sidewalk
 distractors, buildings) and last the focus distance. Same config + same seed gives the
 same scene (and, through the renderer, the same bytes). Changing the order of any draw
-changes every dataset: ``tests/test_scene.py`` pins it.
+changes the scenes of every dataset ``synth generate`` makes.
 
 >>> from synth.scene.config import load_scene_config
 >>> cfg = load_scene_config()
