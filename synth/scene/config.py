@@ -198,45 +198,48 @@ def _bad(source: str, path: str, value: Any, spec_or_msg) -> InputError:
 
 
 def _check_leaf(spec: _Spec, value: Any, source: str, path: str) -> Any:
-    k = spec.kind
-    if k == "bool":
+    """``value`` checked against ``spec`` and normalised (floats, ``[lo, hi]`` lists,
+    complete weight tables); else :class:`InputError` naming ``path``."""
+    kind = spec.kind
+    if kind == "bool":
         if not isinstance(value, bool):
             raise _bad(source, path, value, spec)
         return value
-    if k == "weights":
+    if kind == "weights":
         if not isinstance(value, Mapping) or not value:
             raise _bad(source, path, value, spec)
         out = {}
-        for name, w in value.items():
+        for name, weight in value.items():
             if name not in spec.names:
-                raise _bad(source, f"{path}.{name}", w, f"names in {{{', '.join(spec.names)}}}")
-            if not is_finite_number(w) or w < 0:
-                raise _bad(source, f"{path}.{name}", w, "a weight >= 0")
-            out[name] = float(w)
+                raise _bad(source, f"{path}.{name}", weight,
+                           f"names in {{{', '.join(spec.names)}}}")
+            if not is_finite_number(weight) or weight < 0:
+                raise _bad(source, f"{path}.{name}", weight, "a weight >= 0")
+            out[name] = float(weight)
         if sum(out.values()) <= 0:
             raise _bad(source, path, value, spec)
         return {n: out.get(n, 0.0) for n in spec.names}
-    if k in ("range", "int_range"):
-        vals = value if isinstance(value, (list, tuple)) else [value]
-        if len(vals) == 1:
-            vals = [vals[0], vals[0]]
-        ok = len(vals) == 2 and all(is_finite_number(v) for v in vals)
-        if ok and k == "int_range":
-            ok = all(float(v).is_integer() for v in vals)
+    if kind in ("range", "int_range"):
+        values = value if isinstance(value, (list, tuple)) else [value]
+        if len(values) == 1:
+            values = [values[0], values[0]]
+        ok = len(values) == 2 and all(is_finite_number(v) for v in values)
+        if ok and kind == "int_range":
+            ok = all(float(v).is_integer() for v in values)
         if ok:
-            lo, hi = float(vals[0]), float(vals[1])
+            lo, hi = float(values[0]), float(values[1])
             ok = spec.lo <= lo <= hi <= spec.hi
         if not ok:
             raise _bad(source, path, value, spec)
-        return [int(lo), int(hi)] if k == "int_range" else [lo, hi]
-    if k in ("number", "int", "prob"):
+        return [int(lo), int(hi)] if kind == "int_range" else [lo, hi]
+    if kind in ("number", "int", "prob"):
         ok = is_finite_number(value) and spec.lo <= value <= spec.hi
-        if ok and k == "int":
+        if ok and kind == "int":
             ok = float(value).is_integer()
         if not ok:
             raise _bad(source, path, value, spec)
-        return int(value) if k == "int" else float(value)
-    raise AssertionError(k)  # pragma: no cover
+        return int(value) if kind == "int" else float(value)
+    raise AssertionError(kind)  # pragma: no cover
 
 
 def _validate_section(schema: dict, user: Any, source: str, prefix: str) -> dict:

@@ -43,7 +43,7 @@ from .objects import (
 )
 from .placement import Placer
 
-#: Objects further than this along the street from the camera get no street lamp (m).
+#: Street lamps are placed only within this distance along the street from the camera (m).
 LAMP_RANGE_M = 150.0
 #: Objects are placed within this distance along the street from the camera (m).
 PLACEMENT_RANGE_M = 200.0
