@@ -209,6 +209,13 @@ def test_two_processes_share_an_experiment_and_skip_a_run_being_worked_on(tmp_pa
         assert status == {"raw-seed0": "done", "raw-seed1": "skipped"}
         assert not (out / "runs" / "raw-seed1" / "last.pt").exists()
         assert result.summary["kinds"]["raw"]["seeds"] == [0]
+        # --report-only: tables from the finished run, nothing trained, the lock not needed
+        report = run_table1(cfg, out, Runtime(progress=False, report_only=True))
+        assert {o.plan.name: o.status for o in report.outcomes} == status
+        assert report.outcomes[1].error == "not finished yet"
+        assert not (out / "runs" / "raw-seed1" / "last.pt").exists()
+        assert report.summary["kinds"]["raw"]["runs"] == ["raw-seed0"]
+        assert (out / "table1.md").is_file()
     finally:
         holder.stdin.close()
         holder.wait(timeout=30)

@@ -31,6 +31,13 @@ def _runtime_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
+def _report_only_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--report-only", action="store_true",
+                   help="train and evaluate nothing: write the tables from the runs that "
+                        "have finished (the others are listed as not finished), e.g. while "
+                        "other processes still work through the experiment")
+
+
 def _recipe_args(p: argparse.ArgumentParser, default_seeds: int) -> None:
     from ..experiment.presets import PRESETS
 
@@ -76,6 +83,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="comma-separated model kinds (default rgb,raw,raw-cam)")
     _recipe_args(t, 3)
     _runtime_args(t)
+    _report_only_arg(t)
     t.set_defaults(func=run_table1)
 
     s = esub.add_parser(
@@ -121,6 +129,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    default=None, help="skip the pre-train + fine-tune arm")
     _recipe_args(m, 1)
     _runtime_args(m)
+    _report_only_arg(m)
     m.set_defaults(func=run_mix)
 
     c = esub.add_parser(
@@ -141,7 +150,8 @@ def _runtime(args):
         import torch
 
         torch.set_num_threads(args.threads)
-    return Runtime(device=args.device, workers=args.workers, progress=not args.quiet)
+    return Runtime(device=args.device, workers=args.workers, progress=not args.quiet,
+                   report_only=getattr(args, "report_only", False))
 
 
 def _no_config_with_from(args, names: tuple[str, ...]) -> None:

@@ -272,6 +272,7 @@ class Runtime:
     device: str = "auto"
     workers: int = 0
     progress: bool = True
+    report_only: bool = False       # train and evaluate nothing: tables of finished runs
 
     def apply(self, cfg):
         return dataclasses.replace(cfg, device=self.device, workers=self.workers,
@@ -424,6 +425,22 @@ def _run_plan(plan: RunPlan, runtime: Runtime, head: str) -> RunOutcome:
         return RunOutcome(plan, "failed", error=str(exc))
 
 
+def finished_outcome(plan: RunPlan, head: str, progress: bool = True) -> RunOutcome:
+    """The outcome of a run as it is on disk, training and evaluating nothing: ``done`` when
+    it finished training and its evaluation on the plan's test data is kept, else
+    ``skipped`` ("not finished")."""
+    run = read_run_status(plan.dir)
+    metrics = None
+    if run is not None:
+        metrics = evaluation_done(plan.eval_dir, plan.dir / run.get("checkpoint", "last.pt"),
+                                  plan.test)
+    if metrics is None:
+        say(f"{head}: not finished yet (left out of the tables)", progress)
+        return RunOutcome(plan, "skipped", error="not finished yet")
+    say(f"{head}: finished, mAP@0.5 {_f(metrics['overall']['map_50'])}", progress)
+    return RunOutcome(plan, "done", metrics=metrics, run=run)
+
+
 def _try_plan(plan: RunPlan, runtime: Runtime, head: str) -> RunOutcome | None:
     """``_run_plan`` under the plan's lock; ``None`` when another process holds it."""
     from filelock import Timeout
@@ -446,10 +463,15 @@ def execute(plans: Sequence[RunPlan], runtime: Runtime, *, title: str) -> list[R
     the last good epoch stays; rerunning retries it). A run another process is working on
     (its lock is held) is passed over and looked at again at the end, so two processes
     started on one experiment share its runs; the one that finishes last has them all.
+    With ``runtime.report_only`` nothing is trained or evaluated: the outcomes are what
+    the runs' folders hold (:func:`finished_outcome`).
     """
+    n = len(plans)
+    if runtime.report_only:
+        return [finished_outcome(plan, f"[{title} {k}/{n}] {plan.name}", runtime.progress)
+                for k, plan in enumerate(plans, 1)]
     outcomes: dict[str, RunOutcome] = {}
     busy: list[tuple[RunPlan, str]] = []
-    n = len(plans)
     for k, plan in enumerate(plans, 1):
         head = f"[{title} {k}/{n}] {plan.name}"
         if plan.after is not None and plan.after in outcomes \
@@ -482,4 +504,4 @@ def finite_or_none(v) -> float | None:
 __all__ = ["EXPERIMENT_FILE", "RunPlan", "RunOutcome", "Runtime", "apply_overrides",
            "check_recipe", "check_specs", "check_data", "evaluate_checkpoint", "execute",
            "parse_set", "prepare_experiment_folder", "read_experiment", "read_run_status",
-           "dump_yaml", "say"]
+           "dump_yaml", "finished_outcome", "say"]
