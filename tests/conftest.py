@@ -1,4 +1,5 @@
-"""Shared test fixtures. Everything runs on the CPU, no network."""
+"""Shared test fixtures. Everything runs on the CPU, no network, nothing outside the
+repository: the real files tests read ship in ``tests/data`` (see its README)."""
 
 from __future__ import annotations
 
@@ -7,10 +8,9 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared"
-REALRAW = SHARED / "realraw"
-PASCALRAW_SAMPLE = SHARED / "pascalraw-sample" / "annotations"
+DATA = Path(__file__).resolve().parent / "data"
+REALRAW = DATA / "realraw"
+PASCALRAW_SAMPLE = DATA / "pascalraw-sample" / "annotations"
 
 # Tests never touch a GPU, even on a machine that has one.
 os.environ.setdefault("CUDA_VISIBLE_DEVICES", "")
@@ -18,13 +18,11 @@ os.environ.setdefault("CUDA_VISIBLE_DEVICES", "")
 
 @pytest.fixture(scope="session")
 def realraw() -> Path:
-    if not REALRAW.is_dir():
-        pytest.skip("../shared/realraw is not present")
+    """The two real camera files (Canon 350D DNG, Panasonic LX3 RW2)."""
     return REALRAW
 
 
 @pytest.fixture(scope="session")
 def pascalraw_annotations() -> Path:
-    if not PASCALRAW_SAMPLE.is_dir():
-        pytest.skip("../shared/pascalraw-sample is not present")
+    """Ten real PASCAL RAW annotation files."""
     return PASCALRAW_SAMPLE
