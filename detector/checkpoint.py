@@ -103,26 +103,50 @@ def save_checkpoint(path: str | os.PathLike, model, *, optimizer=None, scheduler
     return path
 
 
+def _unreadable(path: Path, exc: BaseException) -> str:
+    """Why ``torch.load(path, weights_only=True)`` failed, in our words: torch's own
+    message advises loading with ``weights_only=False``, which would run a stranger's
+    pickle, so it is never shown."""
+    import pickle
+    import zipfile
+
+    if path.stat().st_size == 0:
+        return "the file is empty"
+    if not zipfile.is_zipfile(path):
+        return ("not a readable checkpoint (not a PyTorch archive: truncated, corrupt, or "
+                "another kind of file)")
+    if isinstance(exc, pickle.UnpicklingError):
+        return ("not a readable checkpoint: it holds Python objects other than tensors and "
+                "plain data, which rawsight never loads")
+    return f"not a readable checkpoint (a truncated or corrupt archive: {type(exc).__name__})"
+
+
 def load_checkpoint(path: str | os.PathLike, map_location: str = "cpu") -> dict[str, Any]:
-    """Read and check a checkpoint (``torch.load(..., weights_only=True)``)."""
+    """Read and check a checkpoint (``torch.load(..., weights_only=True)``); any problem is
+    an :class:`InputError` naming the file."""
+    import warnings
+
     import torch
 
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such checkpoint file")
     try:
-        ckpt = torch.load(path, map_location=map_location, weights_only=True)
-    except Exception as exc:  # truncated zip, bad pickle, foreign objects: all mean "not ours"
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise InputError(f"{path}: not a readable checkpoint (corrupt, truncated or not a "
-                         f"rawsight checkpoint: {msg[:200]})") from None
+        with warnings.catch_warnings():  # e.g. "Detected pickle protocol 4"
+            warnings.simplefilter("ignore")
+            ckpt = torch.load(path, map_location=map_location, weights_only=True)
+    except Exception as exc:  # noqa: BLE001 - truncated zip, bad pickle, foreign objects
+        raise InputError(f"{path}: {_unreadable(path, exc)}") from None
     if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
         raise InputError(f"{path}: not a rawsight checkpoint (no 'format: {FORMAT}' entry)")
     missing = [k for k in REQUIRED if k not in ckpt]
     if missing:
         raise InputError(f"{path}: checkpoint lacks {', '.join(missing)}")
-    if int(ckpt["version"]) > VERSION:
-        raise InputError(f"{path}: checkpoint version {ckpt['version']} is newer than this "
+    version = ckpt["version"]
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise InputError(f"{path}: checkpoint version {version!r} is not a positive integer")
+    if version > VERSION:
+        raise InputError(f"{path}: checkpoint version {version} is newer than this "
                          f"rawsight reads ({VERSION})")
     ckpt["_path"] = str(path)
     return ckpt
@@ -139,12 +163,13 @@ def model_from_checkpoint(ckpt: dict[str, Any] | str | os.PathLike, device=None)
     try:
         cfg = ModelConfig.from_dict(ckpt["model_config"])
         stats = CameraStats.from_dict(ckpt["camera_stats"]) if ckpt.get("camera_stats") else None
-    except (ValueError, TypeError) as exc:
-        raise InputError(f"{where}: model settings are invalid: {exc}") from None
-    model = build_from_config(cfg, camera_stats=stats)
+        model = build_from_config(cfg, camera_stats=stats)
+    except Exception as exc:  # noqa: BLE001 - a stranger's settings can fail in many ways
+        raise InputError(f"{where}: model settings are invalid: "
+                         f"{str(exc).strip()[:300] or type(exc).__name__}") from None
     try:
         model.load_state_dict(ckpt["state_dict"], strict=True)
-    except (RuntimeError, KeyError, TypeError) as exc:
+    except Exception as exc:  # noqa: BLE001 - wrong shapes, missing keys, not a dict
         first = str(exc).strip().splitlines()
         raise InputError(f"{where}: weights do not fit a {cfg.kind} {cfg.backbone} model: "
                          f"{' '.join(first[:3])[:300]}") from None

@@ -48,7 +48,8 @@ def test_inspect_json_cli(realraw, capsys):
     assert rc == 0
     data = json.loads(capsys.readouterr().out)
     keys = {"path", "make", "model", "iso", "exposure_time_s", "f_number", "focal_length_mm",
-            "cfa_pattern", "black_level", "white_level", "width", "height", "decodable", "error"}
+            "cfa_pattern", "black_level", "white_level", "width", "height", "decodable", "error",
+            "libraw_messages"}
     assert [set(d) for d in data] == [keys, keys]
     assert [d["iso"] for d in data] == [400, 80]
 

@@ -21,8 +21,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="camera metadata (ISO, exposure, F-number, focal length, CFA, levels) of raw files",
         description=(
             "Print the camera metadata of raw files LibRaw knows (DNG, NEF, CR2, RW2, ...). "
-            "Files LibRaw cannot decode fall back to their EXIF tags. Exit code 2 when any "
-            "file failed."
+            "Files LibRaw cannot decode fall back to their EXIF tags. A file that fails gets "
+            "one sentence naming it on stderr, and the others are still reported; what LibRaw "
+            "itself prints is summarised per file. Exit code 0 when every file gave its "
+            "camera settings, 2 when any failed."
         ),
     )
     p.add_argument("files", nargs="+", metavar="FILE", help="raw files")
@@ -65,6 +67,9 @@ def run(args: argparse.Namespace) -> int:
                 _fmt(r.white_level, "g"), size, "yes" if r.decodable else "no",
             ]
             print("  ".join(str(c)[:w].ljust(w) for c, (_, w) in zip(cells, TABLE_COLUMNS)))
-    for r in failed:
-        print(f"detector inspect: error: {r.error}", file=sys.stderr)
+    for r in results:
+        if r.error:
+            print(f"detector inspect: error: {r.error}", file=sys.stderr)
+        elif r.libraw_messages:
+            print(f"detector inspect: warning: {r.path}: {r.libraw_messages}", file=sys.stderr)
     return 2 if failed else 0

@@ -31,7 +31,13 @@ import torch
 from torch.utils.data import ConcatDataset, Dataset
 
 from ..errors import InputError
-from ..rawmeta import CAMERA_KEYS
+from ..rawmeta import (
+    CAMERA_KEYS,
+    MAX_RAW_PIXELS,
+    RawFileError,
+    describe_exception,
+    read_with_libraw,
+)
 from . import CATEGORY_IDS
 from .bayer import pack_rggb
 from .camera import FillPolicy, camera_vector
@@ -47,45 +53,83 @@ def _positive_finite(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and v > 0
 
 
-def read_raw_array(path: Path, where: str | None = None) -> np.ndarray:
-    """The stored mosaic of one item: ``raw/ID.npy`` (float) or ``raw/ID.dng`` (uint16)."""
+def _check_stored_shape(shape: Sequence[int], expect: tuple[int, int] | None,
+                        where: str) -> None:
+    """Refuse a stored mosaic whose header claims another or an absurd shape, before its
+    data are read (a corrupt header may claim 100000 x 100000)."""
+    shape = tuple(int(v) for v in shape)
+    if len(shape) != 2:
+        raise InputError(f"{where}: raw data has shape {shape}, expected H x W")
+    if expect is not None and shape != tuple(expect):
+        raise InputError(f"{where}: raw data is {shape[0]} x {shape[1]}, but its meta file "
+                         f"says {expect[0]} x {expect[1]}")
+    if shape[0] * shape[1] > MAX_RAW_PIXELS:
+        raise InputError(f"{where}: raw data claims {shape[0]} x {shape[1]} sites, more than "
+                         f"{MAX_RAW_PIXELS / 1e6:.0f} megapixels; not read")
+
+
+def _read_npy(path: Path, expect: tuple[int, int] | None, where: str) -> np.ndarray:
+    try:
+        # memory-mapped first: the header's shape and dtype are checked before any data
+        # are read, and a file shorter than its header claims fails here
+        stored = np.load(path, mmap_mode="r", allow_pickle=False)
+    except FileNotFoundError:
+        raise InputError(f"{where}: no such raw file") from None
+    except Exception as exc:  # noqa: BLE001 - numpy on a corrupt header: many kinds
+        raise InputError(f"{where}: not a readable .npy array "
+                         f"({describe_exception(exc)})") from None
+    if not isinstance(stored, np.ndarray) or not (
+            np.issubdtype(stored.dtype, np.floating) or np.issubdtype(stored.dtype, np.integer)):
+        raise InputError(f"{where}: raw array has dtype {getattr(stored, 'dtype', '?')}, "
+                         "expected numbers")
+    _check_stored_shape(stored.shape, expect, where)
+    try:
+        return np.array(stored)
+    except Exception as exc:  # noqa: BLE001 - an I/O error or out of memory while reading
+        raise InputError(f"{where}: cannot read the .npy data ({describe_exception(exc)})"
+                         ) from None
+
+
+def read_raw_array(path: Path, where: str | None = None,
+                   expect: tuple[int, int] | None = None) -> np.ndarray:
+    """The stored mosaic of one item: ``raw/ID.npy`` (float) or ``raw/ID.dng`` (uint16).
+
+    ``expect``: the ``(H, W)`` the meta file gives; a file claiming another shape (or more
+    than :data:`detector.rawmeta.MAX_RAW_PIXELS`) is refused before its data are read. Any
+    failure is an :class:`InputError` naming the file.
+    """
     where = where or str(path)
     if path.suffix.lower() == ".npy":
-        try:
-            arr = np.load(path, allow_pickle=False)
-        except FileNotFoundError:
-            raise InputError(f"{where}: no such raw file") from None
-        except (OSError, ValueError, EOFError) as exc:
-            raise InputError(f"{where}: not a readable .npy array ({exc})") from None
-        if not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
-            raise InputError(f"{where}: raw array has dtype {arr.dtype}, expected numbers")
-        return arr
+        return _read_npy(path, expect, where)
     if not path.is_file():
         raise InputError(f"{where}: no such raw file")
-    arr = _read_plain_cfa_dng(path, where)
+    arr = _read_plain_cfa_dng(path, where, expect)
     if arr is not None:
         return arr
-    import rawpy
-
     try:
-        with rawpy.imread(str(path)) as raw:
-            return raw.raw_image_visible.copy()
-    except (rawpy.LibRawError, OSError, ValueError) as exc:
-        raise InputError(f"{where}: LibRaw cannot read it ({type(exc).__name__}: {exc})") from None
+        arr, _ = read_with_libraw(str(path), lambda raw: raw.raw_image_visible.copy())
+    except RawFileError as exc:
+        raise InputError(f"{where}: {exc.problem}") from None
+    _check_stored_shape(arr.shape, expect, where)
+    return arr
 
 
 _RGGB_CFA_TAG = bytes([0, 1, 1, 2])
 
 
-def _read_plain_cfa_dng(path: Path, where: str) -> np.ndarray | None:
+def _read_plain_cfa_dng(path: Path, where: str,
+                        expect: tuple[int, int] | None = None) -> np.ndarray | None:
     """The mosaic of a DNG whose first IFD is the whole CFA image (what ``synth`` writes).
 
     Read with tifffile: faster than LibRaw for small files, and free of LibRaw's OpenMP,
     which is not safe in forked DataLoader workers. ``None`` for any other DNG layout
     (raw data in a sub-IFD, an ActiveArea), which then goes through LibRaw.
     """
+    import logging
+
     import tifffile
 
+    logging.getLogger("tifffile").setLevel(logging.CRITICAL)  # logs every odd tag it meets
     try:
         with tifffile.TiffFile(path) as tf:
             page = tf.pages[0]
@@ -96,11 +140,12 @@ def _read_plain_cfa_dng(path: Path, where: str) -> np.ndarray | None:
                 letters = "".join("RGB"[b] if b < 3 else "?" for b in bytes(cfa.value)[:4])
                 raise InputError(f"{where}: the stored mosaic is {letters}; canonical mosaics "
                                  "are RGGB")
+            _check_stored_shape(page.shape, expect, where)
             return page.asarray()
     except InputError:
         raise
-    except (tifffile.TiffFileError, OSError, ValueError, KeyError, IndexError) as exc:
-        raise InputError(f"{where}: not a readable DNG ({type(exc).__name__}: {exc})") from None
+    except Exception as exc:  # noqa: BLE001 - tifffile / numpy on a corrupt file: many kinds
+        raise InputError(f"{where}: not a readable DNG ({describe_exception(exc)})") from None
 
 
 def _takes_rng(fn: Callable) -> bool:
@@ -293,10 +338,7 @@ class RawDetectionDataset(Dataset):
     def normalised_mosaic(self, i: int) -> np.ndarray:
         """``H x W`` float32 mosaic of item ``i`` normalised by its black and white level."""
         m = self._metas[i]
-        arr = read_raw_array(m["_raw_path"])
-        if arr.shape != (m["height"], m["width"]):
-            raise InputError(f"{m['_raw_path']}: raw data is {tuple(arr.shape)}, but "
-                             f"{m['_path']} says {m['height']} x {m['width']}")
+        arr = read_raw_array(m["_raw_path"], expect=(m["height"], m["width"]))
         black, white = float(m["black_level"]), float(m["white_level"])
         out = (arr.astype(np.float32) - np.float32(black)) * np.float32(1.0 / (white - black))
         if not np.isfinite(out).all():

@@ -36,6 +36,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from ..errors import InputError
+from ..rawmeta import describe_exception
 from . import CATEGORIES
 from .bayer import PAPER_CROP
 from .canonical import (
@@ -219,6 +220,8 @@ def prepare_item(task: dict) -> dict:
         result["file"] = str(xml_path)
         canon = _convert_annotation(ann, item_id, W, H, str(xml_path))
         result["file"] = str(raw_path)
+        if img.libraw_messages:
+            result["warnings"].append(f"{raw_path}: {img.libraw_messages}")
         missing = [k for k, v in img.camera.items() if v is None]
         if missing:
             result["warnings"].append(f"{raw_path}: no {', '.join(missing)} in the file; "
@@ -267,8 +270,9 @@ def prepare_item(task: dict) -> dict:
         result["status"] = "prepared"
     except InputError as exc:
         result["problem"] = str(exc)
-    except (OSError, MemoryError, ValueError) as exc:  # disk full, out of memory, ...
-        result["problem"] = f"{result['file'] or item_id}: {type(exc).__name__}: {exc}"
+    except Exception as exc:  # noqa: BLE001 - disk full, out of memory, a decoder's bug ...
+        result["problem"] = (f"{result['file'] or item_id}: cannot be prepared "
+                             f"({describe_exception(exc)})")
     return result
 
 

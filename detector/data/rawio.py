@@ -8,15 +8,24 @@ Raw data stays in sensor orientation (LibRaw's ``raw_image_visible``), never EXI
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Any, Callable, Sequence, TypeVar
 
 import numpy as np
 
 from ..errors import InputError
-from ..rawmeta import CAMERA_KEYS, cfa_pattern_string, read_raw_metadata
+from ..rawmeta import (
+    CAMERA_KEYS,
+    RawFileError,
+    cfa_pattern_string,
+    read_raw_metadata,
+    read_with_libraw,
+)
 from .bayer import PAPER_CROP, PATTERNS, downsample_bayer, rggb_crop
+
+T = TypeVar("T")
 
 
 @dataclass
@@ -42,57 +51,74 @@ class RawImage:
     factor: int | None = None              #: down-sampling factor, None if not down-sampled
     crop: tuple[int, int, int, int] | None = None  #: crop applied (top, bottom, left, right)
     source_cfa_pattern: str | None = None  #: CFA pattern of the file's visible raw area
+    libraw_messages: str | None = None     #: what LibRaw printed while decoding, summarised
 
     def normalised(self) -> np.ndarray:
         """The mosaic divided by the white level: 0 = black, 1 = saturation."""
         return self.mosaic / np.float32(self.white_level)
 
 
-def _open_raw(path: str):
-    import rawpy
-
+def _libraw(path: str, read: Callable[[Any], T]) -> tuple[T, str | None]:
+    """:func:`detector.rawmeta.read_with_libraw`, its failures as :class:`InputError`."""
     if not os.path.exists(path):
         raise InputError(f"{path}: no such file")
     if os.path.isdir(path):
         raise InputError(f"{path}: is a folder, not a raw file")
     try:
-        return rawpy.imread(path)
-    except (rawpy.LibRawError, OSError, ValueError) as exc:
-        raise InputError(f"{path}: LibRaw cannot open it ({type(exc).__name__}: {exc})") from None
+        return read_with_libraw(path, read)
+    except RawFileError as exc:
+        raise InputError(str(exc)) from None
 
 
-def _decoded(path: str, raw) -> tuple[np.ndarray, str, tuple[float, ...], float]:
-    """Visible uint16 mosaic (a view), pattern of its site (0, 0), per-site blacks, white."""
-    import rawpy
+@dataclass
+class _Decoded:
+    """What :func:`_decode` takes from LibRaw while the file is open."""
 
-    try:
-        if raw.num_colors != 3 or np.asarray(raw.raw_pattern).shape != (2, 2):
-            raise InputError(f"{path}: not a 2 x 2 Bayer sensor (LibRaw reports "
-                             f"{raw.num_colors} colours, a {np.asarray(raw.raw_pattern).shape} "
-                             "pattern)")
-        img = raw.raw_image_visible
-        # colour indices of the visible area's first 2 x 2 sites (raw_color takes full-raw
-        # coordinates; raw_colors_visible would build a whole-image array for 4 numbers)
-        top, left = int(raw.sizes.top_margin), int(raw.sizes.left_margin)
-        colors = np.array([[raw.raw_color(top + r, left + c) for c in (0, 1)] for r in (0, 1)])
-        pattern = cfa_pattern_string(colors, raw.color_desc)
-        blacks = list(raw.black_level_per_channel)
-        white = float(raw.white_level)
-    except (rawpy.LibRawError, MemoryError, ValueError, OSError) as exc:
-        if isinstance(exc, InputError):
-            raise
-        raise InputError(f"{path}: LibRaw cannot decode the image data "
-                         f"({type(exc).__name__}: {exc})") from None
+    mosaic: np.ndarray          # float32: the visible area, or its down-sample
+    pattern: str                # CFA pattern of the visible area's site (0, 0)
+    site_black: tuple[float, float, float, float]
+    white: float
+    shape: tuple[int, int]      # H x W of the visible area
+    crop: tuple[int, int, int, int] | None = None
+
+
+def _decode(path: str, raw, factor: int | None = None,
+            crop: Sequence[int] = PAPER_CROP) -> _Decoded:
+    """The visible mosaic of an opened file as float32 (down-sampled with ``factor``).
+
+    Raises :class:`RawFileError` for a file that is not a usable Bayer raw; LibRaw's own
+    failures are turned into one by :func:`detector.rawmeta.read_with_libraw`.
+    """
+    pattern_shape = np.asarray(raw.raw_pattern).shape
+    if raw.num_colors != 3 or pattern_shape != (2, 2):
+        raise RawFileError(path, f"not a 2 x 2 Bayer sensor (LibRaw reports {raw.num_colors} "
+                                 f"colours, a {pattern_shape} pattern)")
+    img = raw.raw_image_visible
     if img is None or img.ndim != 2 or img.shape[0] < 2 or img.shape[1] < 2:
-        raise InputError(f"{path}: LibRaw returned no raw image data")
+        raise RawFileError(path, "LibRaw returned no raw image data")
+    # colour indices of the visible area's first 2 x 2 sites (raw_color takes full-raw
+    # coordinates; raw_colors_visible would build a whole-image array for 4 numbers)
+    top, left = int(raw.sizes.top_margin), int(raw.sizes.left_margin)
+    colors = np.array([[raw.raw_color(top + r, left + c) for c in (0, 1)] for r in (0, 1)])
+    pattern = cfa_pattern_string(colors, raw.color_desc)
     if pattern not in PATTERNS:
-        raise InputError(f"{path}: CFA pattern {pattern!r} is not one of {', '.join(PATTERNS)}")
-    site_black = tuple(float(blacks[int(c)]) if int(c) < len(blacks) else 0.0
+        raise RawFileError(path, f"CFA pattern {pattern!r} is not one of {', '.join(PATTERNS)}")
+    blacks = list(raw.black_level_per_channel)
+    site_black = tuple(float(blacks[int(c)]) if 0 <= int(c) < len(blacks) else 0.0
                        for c in colors.reshape(-1))
-    if not white > max(site_black):
-        raise InputError(f"{path}: white level {white:g} is not above the black level "
-                         f"{max(site_black):g}")
-    return img, pattern, site_black, white
+    white = float(raw.white_level)
+    if not (math.isfinite(white) and white > max(site_black)):
+        raise RawFileError(path, f"white level {white:g} is not above the black level "
+                                 f"{max(site_black):g}")
+    shape = (int(img.shape[0]), int(img.shape[1]))
+    if factor is None:
+        return _Decoded(img.astype(np.float32), pattern, site_black, white, shape)
+    try:
+        eff_crop = rggb_crop(pattern, crop)
+        out = downsample_bayer(img, pattern, factor, crop)
+    except ValueError as exc:
+        raise RawFileError(path, str(exc)) from None
+    return _Decoded(out, pattern, site_black, white, shape, eff_crop)
 
 
 def _camera(path: str) -> tuple[dict[str, float | None], str | None, str | None]:
@@ -106,21 +132,22 @@ def read_raw_mosaic(path: str | os.PathLike) -> RawImage:
     The mosaic keeps the camera's own CFA pattern (``cfa_pattern``); each site's black
     level (LibRaw's ``black_level_per_channel``) is subtracted, and ``white_level`` is the
     file's white level minus the mean black level. Raises :class:`InputError` naming the
-    file when LibRaw cannot open or decode it.
+    file when LibRaw cannot open or decode it (of any kind: :mod:`detector.rawmeta`);
+    ``libraw_messages`` summarises what LibRaw printed.
     """
     path = os.fspath(path)
-    with _open_raw(path) as raw:
-        img, pattern, site_black, white = _decoded(path, raw)
-        mosaic = img.astype(np.float32)
-    for k, b in enumerate(site_black):
+    dec, messages = _libraw(path, lambda raw: _decode(path, raw))
+    mosaic = dec.mosaic
+    for k, b in enumerate(dec.site_black):
         if b:
             mosaic[k // 2::2, k % 2::2] -= np.float32(b)
     camera, make, model = _camera(path)
-    black = float(np.mean(site_black))
-    return RawImage(path=path, mosaic=mosaic, cfa_pattern=pattern, white_level=white - black,
-                    black_level=black, black_level_per_site=site_black, file_white_level=white,
-                    camera=camera, make=make, model=model, source_shape=tuple(mosaic.shape),
-                    source_cfa_pattern=pattern)
+    black = float(np.mean(dec.site_black))
+    return RawImage(path=path, mosaic=mosaic, cfa_pattern=dec.pattern,
+                    white_level=dec.white - black, black_level=black,
+                    black_level_per_site=dec.site_black, file_white_level=dec.white,
+                    camera=camera, make=make, model=model, source_shape=dec.shape,
+                    source_cfa_pattern=dec.pattern, libraw_messages=messages)
 
 
 def downsample_raw_file(path: str | os.PathLike, factor: int = 10,
@@ -139,14 +166,8 @@ def downsample_raw_file(path: str | os.PathLike, factor: int = 10,
     or a crop/factor that does not fit it.
     """
     path = os.fspath(path)
-    with _open_raw(path) as raw:
-        img, pattern, site_black, white = _decoded(path, raw)
-        shape = tuple(int(v) for v in img.shape)
-        try:
-            eff_crop = rggb_crop(pattern, crop)
-            out = downsample_bayer(img, pattern, factor, crop)
-        except ValueError as exc:
-            raise InputError(f"{path}: {exc}") from None
+    dec, messages = _libraw(path, lambda raw: _decode(path, raw, factor, crop))
+    pattern, site_black, white, out = dec.pattern, dec.site_black, dec.white, dec.mosaic
     # Black of each output colour: sites of the source pattern with that colour.
     by_colour: dict[str, list[float]] = {"R": [], "G": [], "B": []}
     for letter, b in zip(pattern, site_black):
@@ -163,8 +184,9 @@ def downsample_raw_file(path: str | os.PathLike, factor: int = 10,
     black = float(np.mean(site_black))
     return RawImage(path=path, mosaic=out, cfa_pattern="RGGB", white_level=white - black,
                     black_level=black, black_level_per_site=site_black, file_white_level=white,
-                    camera=camera, make=make, model=model, source_shape=shape,
-                    factor=int(factor), crop=eff_crop, source_cfa_pattern=pattern)
+                    camera=camera, make=make, model=model, source_shape=dec.shape,
+                    factor=int(factor), crop=dec.crop, source_cfa_pattern=pattern,
+                    libraw_messages=messages)
 
 
 __all__ = ["RawImage", "downsample_raw_file", "read_raw_mosaic"]

@@ -32,6 +32,7 @@ from ..errors import InputError
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
 COLOURS = {1: (255, 64, 64), 2: (64, 220, 64), 3: (80, 160, 255)}
+MIN_INPUT_SIDE = 8  #: smallest model-input side (sites) predict runs on
 
 
 @dataclass
@@ -122,6 +123,10 @@ def raw_file_item(path: str | os.PathLike, representation: str, *, factor: int =
             want = fit_crop((int(meta.height), int(meta.width)), factor, want)
         img = downsample_raw_file(path, factor=factor, crop=want)
         mosaic, eff_crop = img.mosaic, img.crop
+    if mosaic.shape[0] < MIN_INPUT_SIDE or mosaic.shape[1] < MIN_INPUT_SIDE:
+        raise InputError(f"{path}: the model input would be {mosaic.shape[0]} x "
+                         f"{mosaic.shape[1]} sites, too small to detect in (at least "
+                         f"{MIN_INPUT_SIDE} per side)")
     mosaic01 = np.clip(mosaic / np.float32(img.white_level), 0.0, 1.0)
     image, scale = _model_image(mosaic01, representation)
     stem = Path(path).name.replace(".", "_")
@@ -130,7 +135,8 @@ def raw_file_item(path: str | os.PathLike, representation: str, *, factor: int =
                        info={"make": img.make, "model": img.model, "factor": factor,
                              "crop": list(eff_crop) if eff_crop else None,
                              "source_shape": list(img.source_shape or ()),
-                             "source_cfa_pattern": img.source_cfa_pattern})
+                             "source_cfa_pattern": img.source_cfa_pattern,
+                             "libraw_messages": img.libraw_messages})
 
 
 def rgb_file_item(path: str | os.PathLike) -> PredictItem:
@@ -293,6 +299,7 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
 
     from ..data.camera import camera_vector
     from ..data.canonical import write_json
+    from ..rawmeta import describe_exception
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -342,6 +349,8 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
                                 "detections": len(dets)})
         except InputError as exc:
             failed[inp] = str(exc)
+        except Exception as exc:  # noqa: BLE001 - one input must not end the batch
+            failed[inp] = f"{inp}: cannot be processed ({describe_exception(exc)})"
     write_json(out_dir / "predictions.json", {"written": written, "failed": failed})
     return {"written": written, "failed": failed}
 

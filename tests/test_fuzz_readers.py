@@ -1,0 +1,219 @@
+"""Seeded fuzz of the raw-file readers: corrupted copies of the real camera files in
+``tests/data/realraw`` through ``detector inspect``, ``detector prepare`` and ``detector
+predict``. However broken the file, each gets one row or one sentence naming it, the
+batch goes on, and nothing else reaches the terminal: no traceback, no LibRaw noise.
+
+The commands run in this process (``detector.cli.main``); ``capfd`` captures file
+descriptors 1 and 2, so whatever LibRaw's C code prints would show up too.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from detector.checkpoint import save_checkpoint
+from detector.cli import main
+from detector.data.camera import CameraStats
+from detector.engine.predict import fit_crop
+from detector.model import build_model
+from detector.rawmeta import read_raw_metadata
+
+SEED = 12
+#: corrupted variants per kind of the DNG, and the share of that for the RW2 (whose 10 MP
+#: LibRaw decodes ten times slower): 160 + 40 = 200 files
+PER_KIND = {"truncated": 52, "bit-flipped": 52, "zeroed": 52, "emptied": 4}
+SOURCES = {"canon-350d.dng": 1.0, "panasonic-lx3.rw2": 0.25}
+FACTOR = 40  # predict and prepare down-sample 40x: a small model input, a fast test
+
+
+def corrupt(data: bytes, kind: str, rng: np.random.Generator) -> bytes:
+    """One corrupted copy of ``data``: ``truncated`` at a random length, 1-16 random bits
+    ``bit-flipped`` (half the time inside the first 2 KiB, where the headers are), a
+    random run of up to 2 KiB ``zeroed``, or ``emptied`` (no bytes at all)."""
+    arr = np.frombuffer(data, np.uint8).copy()
+    if kind == "truncated":
+        return arr[: int(rng.integers(0, arr.size))].tobytes()
+    if kind == "bit-flipped":
+        span = 2048 if rng.random() < 0.5 else arr.size
+        pos = rng.integers(0, span, int(rng.integers(1, 17)))
+        arr[pos] ^= (1 << rng.integers(0, 8, pos.size)).astype(np.uint8)
+        return arr.tobytes()
+    if kind == "zeroed":
+        start = int(rng.integers(0, arr.size))
+        arr[start: start + int(rng.integers(1, 2049))] = 0
+        return arr.tobytes()
+    assert kind == "emptied"
+    return b""
+
+
+@pytest.fixture(scope="module")
+def variants(tmp_path_factory, realraw) -> list[Path]:
+    rng = np.random.default_rng(SEED)
+    out = tmp_path_factory.mktemp("fuzz")
+    paths = []
+    for name, share in SOURCES.items():
+        data = (realraw / name).read_bytes()
+        stem, ext = name.rsplit(".", 1)
+        for kind, n in PER_KIND.items():
+            for k in range(max(1, round(n * share))):
+                p = out / f"{stem}-{kind}-{k:02d}.{ext}"
+                p.write_bytes(corrupt(data, kind, rng))
+                paths.append(p)
+    return paths
+
+
+def test_enough_variants_of_both_files(variants):
+    assert len(variants) >= 200
+    assert {p.suffix for p in variants} == {".dng", ".rw2"}
+
+
+def assert_only_our_lines(err: str, command: str) -> list[str]:
+    """Every stderr line is one of ours; returns them."""
+    assert "Traceback" not in err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    strangers = [ln for ln in lines if not ln.startswith(f"detector {command}: ")]
+    assert not strangers, strangers[:5]
+    return lines
+
+
+def test_inspect_gives_one_entry_or_sentence_per_variant(variants, capfd):
+    rc = main(["inspect", "--json", *map(str, variants)])
+    out, err = capfd.readouterr()
+    entries = json.loads(out)
+    assert [e["path"] for e in entries] == [str(p) for p in variants]
+    failed = [e for e in entries if e["error"]]
+    assert rc == (2 if failed else 0)
+    lines = assert_only_our_lines(err, "inspect")
+    errors = [ln for ln in lines if ": error: " in ln]
+    assert len(errors) == len(failed)
+    for e, line in zip(failed, errors):
+        assert e["error"].startswith(f"{e['path']}: ") and line.endswith(e["error"])
+    for e in entries:
+        if not e["error"]:  # a row: some camera setting came out
+            assert any(e[k] is not None for k in ("iso", "exposure_time_s", "f_number",
+                                                  "focal_length_mm"))
+    # both outcomes occur: the fuzz reaches past the headers
+    assert 0 < len(failed) < len(entries)
+
+
+def _pascalraw_tree(root: Path, variants: list[Path], annotations: Path) -> Path:
+    xmls = sorted(annotations.glob("*.xml"))
+    (root / "original" / "raw").mkdir(parents=True)
+    (root / "annotations").mkdir()
+    for k, p in enumerate(variants):
+        stem = f"2014_{k:06d}"
+        shutil.copyfile(p, root / "original" / "raw" / f"{stem}{p.suffix}")
+        shutil.copyfile(xmls[k % len(xmls)], root / "annotations" / f"{stem}.xml")
+    return root
+
+
+@pytest.mark.parametrize("suffix", [".dng", ".rw2"])
+def test_prepare_reports_every_bad_variant_and_goes_on(variants, realraw, pascalraw_annotations,
+                                                        tmp_path, capfd, suffix):
+    chosen = [p for p in variants if p.suffix == suffix]
+    good = next(realraw.glob(f"*{suffix}"))
+    meta = read_raw_metadata(good)
+    crop = fit_crop((meta.height, meta.width), FACTOR, (6, 6, 16, 18))
+    # the unchanged file last: it must still be prepared after all the bad ones
+    root = _pascalraw_tree(tmp_path / "tree", [*chosen, good], pascalraw_annotations)
+    out = tmp_path / "out"
+    rc = main(["prepare", "pascalraw", "--root", str(root), "--out", str(out), "--no-progress",
+               "--factor", str(FACTOR), "--crop", *map(str, crop)])
+    _, err = capfd.readouterr()
+    report = json.loads((out / "prepare-report.json").read_text())
+    counts = report["counts"]
+    assert counts["found"] == len(chosen) + 1
+    assert counts["prepared"] + counts["skipped"] == counts["found"]
+    assert rc == (2 if counts["skipped"] else 0)
+    last = f"2014_{len(chosen):06d}"
+    assert last in json.loads((out / "manifest.json").read_text())["ids"]
+    lines = assert_only_our_lines(err, "prepare")
+    skipped = [ln for ln in lines if " skipped " in ln]
+    assert len(skipped) == counts["skipped"]
+    for s in report["skipped"]:  # one sentence naming the file
+        assert s["problem"].startswith(f"{s['file']}: ") and "\n" not in s["problem"], s
+
+
+@pytest.fixture(scope="module")
+def tiny_checkpoint(tmp_path_factory) -> Path:
+    torch.manual_seed(0)
+    # tiny: the fuzz is about the readers, not the model
+    model = build_model("raw-cam", representation="mosaic", camera_stats=CameraStats.identity(),
+                        backbone="resnet18", box_head_width=32, fpn_channels=64,
+                        rpn_pre_nms_top_n_test=50,
+                        rpn_post_nms_top_n_test=20, box_detections_per_img=10)
+    return save_checkpoint(tmp_path_factory.mktemp("ckpt") / "raw-cam.pt", model)
+
+
+def test_predict_reports_every_bad_variant_and_goes_on(variants, realraw, tiny_checkpoint,
+                                                       tmp_path, capfd):
+    inputs = [*variants, realraw / "canon-350d.dng"]
+    out = tmp_path / "pred"
+    rc = main(["predict", "--checkpoint", str(tiny_checkpoint), *map(str, inputs),
+               "--out", str(out), "--factor", str(FACTOR), "--quiet"])
+    stdout, err = capfd.readouterr()
+    summary = json.loads((out / "predictions.json").read_text())
+    written = {w["source"] for w in summary["written"]}
+    failed = summary["failed"]
+    assert written | set(failed) == {str(p) for p in inputs} and not written & set(failed)
+    assert str(realraw / "canon-350d.dng") in written
+    assert rc == (2 if failed else 0)
+    for source, message in failed.items():
+        assert message.startswith(f"{source}: "), message
+    lines = assert_only_our_lines(err, "predict")
+    assert len([ln for ln in lines if ": error: " in ln]) == len(failed)
+    assert len([ln for ln in stdout.splitlines() if " detections -> " in ln]) == len(written)
+
+
+def test_libraw_noise_is_summarised_not_printed(realraw, tmp_path, capfd):
+    """A one-bit change that makes LibRaw print "Unexpected end of file" to stderr."""
+    data = bytearray((realraw / "canon-350d.dng").read_bytes())
+    data[12114] ^= 0x02
+    bad = tmp_path / "noisy.dng"
+    bad.write_bytes(bytes(data))
+    m = read_raw_metadata(bad)
+    out, err = capfd.readouterr()
+    assert (out, err) == ("", "")
+    assert m.libraw_messages == 'LibRaw reported "Unexpected end of file"'
+    assert m.error is None and not m.decodable and m.iso == 400  # EXIF still read
+    assert main(["inspect", str(bad)]) == 0
+    _, err = capfd.readouterr()
+    assert err.strip() == (f"detector inspect: warning: {bad}: LibRaw reported "
+                           '"Unexpected end of file"')
+
+
+def test_header_claiming_a_huge_image_is_refused_before_decoding(tmp_path, capfd):
+    """A DNG whose header claims 60000 x 60000 photosites (7.2 GB of data) that LibRaw
+    opens: refused from the header's numbers, nothing allocated."""
+    import struct
+
+    import tifffile
+
+    from detector.data.dataset import read_raw_array
+    from detector.data.rawio import downsample_raw_file
+    from detector.errors import InputError
+    from synth.dng import write_dng
+
+    path = write_dng(tmp_path / "huge.dng", np.full((40, 60), 100, np.uint16), iso=100,
+                     exposure_time_s=0.01, f_number=4, focal_length_mm=50)
+    data = bytearray(path.read_bytes())
+    with tifffile.TiffFile(path) as tf:
+        tags = tf.pages[0].tags
+        entries = [(tags[256].offset, tags[256].dtype), (tags[257].offset, tags[257].dtype)]
+    for offset, dtype in entries:  # ImageWidth, ImageLength: LONG values in the entry
+        assert int(dtype) == 4
+        struct.pack_into("<I", data, offset + 8, 60000)
+    path.write_bytes(bytes(data))
+    with pytest.raises(InputError, match="claims 60000 x 60000 photosites"):
+        downsample_raw_file(path)
+    with pytest.raises(InputError, match="claims 60000 x 60000 sites"):
+        read_raw_array(path)
+    m = read_raw_metadata(path)
+    assert m.iso == 100 and not m.decodable  # the camera settings still come out
+    assert capfd.readouterr() == ("", "")
