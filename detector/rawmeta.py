@@ -255,6 +255,24 @@ def _libraw_fields(raw) -> dict[str, Any]:
     return out
 
 
+def metadata_of_open_file(path: str, raw) -> RawMetadata:
+    """:func:`read_raw_metadata` of a file already open in LibRaw (inside
+    :func:`read_with_libraw`), so a caller that decodes the image does not decode it twice."""
+    meta = RawMetadata(path=path)
+    fields = _libraw_fields(raw)
+    problem = fields.pop("decode_problem", None)
+    for key, value in fields.items():
+        setattr(meta, key, value)
+    return _combine(path, meta, problem, read_exif_camera(path))
+
+
+def visible_size(path: str) -> tuple[int, int]:
+    """``(H, W)`` of the visible raw area from the file's header, without decoding the image
+    (raises :class:`RawFileError`)."""
+    sizes, _ = read_with_libraw(path, lambda raw: (int(raw.sizes.height), int(raw.sizes.width)))
+    return sizes
+
+
 def _read_with_rawpy(path: str, meta: RawMetadata) -> str | None:
     """Fill ``meta`` from LibRaw; return the problem (without the file name) when LibRaw
     refuses the file or its image data."""

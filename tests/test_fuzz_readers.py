@@ -29,7 +29,7 @@ SEED = 12
 #: LibRaw decodes ten times slower): 160 + 40 = 200 files
 PER_KIND = {"truncated": 52, "bit-flipped": 52, "zeroed": 52, "emptied": 4}
 SOURCES = {"canon-350d.dng": 1.0, "panasonic-lx3.rw2": 0.25}
-FACTOR = 40  # predict and prepare down-sample 40x: a small model input, a fast test
+FACTOR = 80  # predict and prepare down-sample 80x: a small model input, a fast test
 
 
 def corrupt(data: bytes, kind: str, rng: np.random.Generator) -> bytes:

@@ -17,10 +17,10 @@ import numpy as np
 
 from ..errors import InputError
 from ..rawmeta import (
-    CAMERA_KEYS,
     RawFileError,
+    RawMetadata,
     cfa_pattern_string,
-    read_raw_metadata,
+    metadata_of_open_file,
     read_with_libraw,
 )
 from .bayer import PAPER_CROP, PATTERNS, downsample_bayer, rggb_crop
@@ -79,6 +79,7 @@ class _Decoded:
     site_black: tuple[float, float, float, float]
     white: float
     shape: tuple[int, int]      # H x W of the visible area
+    meta: RawMetadata           # camera settings, make, model (read while the file is open)
     crop: tuple[int, int, int, int] | None = None
 
 
@@ -111,19 +112,15 @@ def _decode(path: str, raw, factor: int | None = None,
         raise RawFileError(path, f"white level {white:g} is not above the black level "
                                  f"{max(site_black):g}")
     shape = (int(img.shape[0]), int(img.shape[1]))
+    meta = metadata_of_open_file(path, raw)
     if factor is None:
-        return _Decoded(img.astype(np.float32), pattern, site_black, white, shape)
+        return _Decoded(img.astype(np.float32), pattern, site_black, white, shape, meta)
     try:
         eff_crop = rggb_crop(pattern, crop)
         out = downsample_bayer(img, pattern, factor, crop)
     except ValueError as exc:
         raise RawFileError(path, str(exc)) from None
-    return _Decoded(out, pattern, site_black, white, shape, eff_crop)
-
-
-def _camera(path: str) -> tuple[dict[str, float | None], str | None, str | None]:
-    m = read_raw_metadata(path)
-    return {k: getattr(m, k) for k in CAMERA_KEYS}, m.make, m.model
+    return _Decoded(out, pattern, site_black, white, shape, meta, eff_crop)
 
 
 def read_raw_mosaic(path: str | os.PathLike) -> RawImage:
@@ -141,13 +138,13 @@ def read_raw_mosaic(path: str | os.PathLike) -> RawImage:
     for k, b in enumerate(dec.site_black):
         if b:
             mosaic[k // 2::2, k % 2::2] -= np.float32(b)
-    camera, make, model = _camera(path)
     black = float(np.mean(dec.site_black))
     return RawImage(path=path, mosaic=mosaic, cfa_pattern=dec.pattern,
                     white_level=dec.white - black, black_level=black,
                     black_level_per_site=dec.site_black, file_white_level=dec.white,
-                    camera=camera, make=make, model=model, source_shape=dec.shape,
-                    source_cfa_pattern=dec.pattern, libraw_messages=messages)
+                    camera=dec.meta.camera(), make=dec.meta.make, model=dec.meta.model,
+                    source_shape=dec.shape, source_cfa_pattern=dec.pattern,
+                    libraw_messages=messages)
 
 
 def downsample_raw_file(path: str | os.PathLike, factor: int = 10,
@@ -180,12 +177,11 @@ def downsample_raw_file(path: str | os.PathLike, factor: int = 10,
         out[1::2, 0::2] -= np.float32(b_g)
     if b_b:
         out[1::2, 1::2] -= np.float32(b_b)
-    camera, make, model = _camera(path)
     black = float(np.mean(site_black))
     return RawImage(path=path, mosaic=out, cfa_pattern="RGGB", white_level=white - black,
                     black_level=black, black_level_per_site=site_black, file_white_level=white,
-                    camera=camera, make=make, model=model, source_shape=dec.shape,
-                    factor=int(factor), crop=dec.crop, source_cfa_pattern=pattern,
+                    camera=dec.meta.camera(), make=dec.meta.make, model=dec.meta.model,
+                    source_shape=dec.shape, factor=int(factor), crop=dec.crop, source_cfa_pattern=pattern,
                     libraw_messages=messages)
 
 

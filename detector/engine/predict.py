@@ -106,7 +106,7 @@ def raw_file_item(path: str | os.PathLike, representation: str, *, factor: int =
     """A raw camera file, down-sampled like ``detector prepare``, ready for a raw model."""
     from ..data.bayer import PAPER_CROP
     from ..data.rawio import downsample_raw_file, read_raw_mosaic
-    from ..rawmeta import read_raw_metadata
+    from ..rawmeta import RawFileError, visible_size
 
     path = os.fspath(path)
     if factor == 1:
@@ -117,10 +117,12 @@ def raw_file_item(path: str | os.PathLike, representation: str, *, factor: int =
         mosaic = mosaic[: mosaic.shape[0] // 2 * 2, : mosaic.shape[1] // 2 * 2]
         eff_crop = (dr, 0, dc, 0)
     else:
-        meta = read_raw_metadata(path)
         want = tuple(crop) if crop is not None else PAPER_CROP
-        if crop is None and meta.width and meta.height:
-            want = fit_crop((int(meta.height), int(meta.width)), factor, want)
+        if crop is None and os.path.isfile(path):
+            try:
+                want = fit_crop(visible_size(path), factor, want)
+            except RawFileError as exc:
+                raise InputError(str(exc)) from None
         img = downsample_raw_file(path, factor=factor, crop=want)
         mosaic, eff_crop = img.mosaic, img.crop
     if mosaic.shape[0] < MIN_INPUT_SIDE or mosaic.shape[1] < MIN_INPUT_SIDE:
