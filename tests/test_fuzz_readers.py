@@ -40,7 +40,7 @@ def corrupt(data: bytes, kind: str, rng: np.random.Generator) -> bytes:
     if kind == "truncated":
         return arr[: int(rng.integers(0, arr.size))].tobytes()
     if kind == "bit-flipped":
-        span = 2048 if rng.random() < 0.5 else arr.size
+        span = min(2048, arr.size) if rng.random() < 0.5 else arr.size
         pos = rng.integers(0, span, int(rng.integers(1, 17)))
         arr[pos] ^= (1 << rng.integers(0, 8, pos.size)).astype(np.uint8)
         return arr.tobytes()
@@ -217,3 +217,52 @@ def test_header_claiming_a_huge_image_is_refused_before_decoding(tmp_path, capfd
     m = read_raw_metadata(path)
     assert m.iso == 100 and not m.decodable  # the camera settings still come out
     assert capfd.readouterr() == ("", "")
+
+
+def test_corrupted_annotations_and_json_are_one_sentence_each(pascalraw_annotations, tmp_path):
+    """The real PASCAL RAW annotations, and a JSON meta file, truncated / bit-flipped /
+    zeroed: the readers raise :class:`InputError` naming the file, or parse."""
+    from detector.data.canonical import read_json
+    from detector.data.voc import read_voc
+    from detector.errors import InputError
+
+    rng = np.random.default_rng(SEED)
+    meta = json.dumps({"id": "000001", "width": 60, "height": 40, "camera": {"iso": 100},
+                       "nested": [[[1, 2], {"a": None}]] * 5}).encode()
+    sources = [(p.read_bytes(), read_voc, ".xml")
+               for p in sorted(pascalraw_annotations.glob("*.xml"))]
+    sources.append((meta, read_json, ".json"))
+    sources.append((b"[" * 100_000, read_json, ".json"))  # nesting deeper than Python recurses
+    outcomes = {"parsed": 0, "refused": 0}
+    for k in range(200):
+        data, reader, suffix = sources[k % len(sources)]
+        kind = ("truncated", "bit-flipped", "zeroed")[k % 3]
+        p = tmp_path / f"v{k:03d}{suffix}"
+        p.write_bytes(corrupt(data, kind, rng) if len(data) < 50_000 else data)
+        try:
+            reader(p)
+            outcomes["parsed"] += 1
+        except InputError as exc:
+            assert str(exc).startswith(f"{p}: ") and "\n" not in str(exc)
+            outcomes["refused"] += 1
+    assert outcomes["parsed"] and outcomes["refused"]
+
+
+def test_stats_reports_bad_items_and_counts_the_rest(tmp_path, capfd):
+    from fixtures_canonical import make_canonical_dataset
+
+    root = make_canonical_dataset(tmp_path / "ds", n=6, seed=4)
+    meta = root / "meta" / "000001.json"
+    meta.write_bytes(meta.read_bytes()[:20])
+    ann = root / "annotations" / "000004.xml"
+    ann.write_bytes(ann.read_bytes().replace(b"<size>", b"<size><<"))
+    rc = main(["stats", str(root), "--out", str(tmp_path / "st")])
+    out, err = capfd.readouterr()
+    assert rc == 2
+    lines = assert_only_our_lines(err, "stats")
+    assert len(lines) == 2
+    assert lines[0].startswith(f"detector stats: error: {meta}: ")
+    assert lines[1].startswith(f"detector stats: error: {ann}: ")
+    stats = json.loads((tmp_path / "st" / "stats.json").read_text())
+    assert stats["images"] == 4 and len(stats["problems"]) == 2
+    assert out.startswith("4 images")

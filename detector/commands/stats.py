@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 
@@ -14,7 +15,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=(
             "Statistics of a canonical dataset: objects per class, box sizes in COCO's "
             "small/medium/large buckets, histograms of ISO, exposure time, F-number and "
-            "focal length. Writes stats.json and stats.png (into DIR unless --out)."
+            "focal length. Writes stats.json and stats.png (into DIR unless --out). An item "
+            "whose meta or annotation file is bad gets one sentence naming the file and is "
+            "left out; exit code 2 when any was."
         ),
     )
     p.add_argument("dataset", metavar="DIR", help="canonical dataset folder")
@@ -51,4 +54,6 @@ def run(args: argparse.Namespace) -> int:
             else:
                 print(f"  {k}: no values ({h['missing']} missing)")
         print(f"wrote {jpath} and {ppath}")
-    return 0
+    for problem in stats["problems"]:
+        print(f"detector stats: error: {problem}", file=sys.stderr)
+    return 2 if stats["problems"] else 0

@@ -75,7 +75,7 @@ def read_json(path: str | os.PathLike, what: str = "JSON file") -> Any:
         raise InputError(f"{path}: the {what} is too large")
     try:
         return json.loads(data, parse_constant=_reject_constant)
-    except (ValueError, UnicodeDecodeError) as exc:
+    except (ValueError, UnicodeDecodeError, RecursionError) as exc:  # Recursion: "[[[[..."
         raise InputError(f"{path}: the {what} is not valid JSON ({exc})") from None
 
 

@@ -179,13 +179,16 @@ class RawDetectionDataset(Dataset):
             saved with a model), used with ``fill_policy="median"``.
         clip: clip the normalised image to [0, 1].
         seed: base seed of the per-item augmentation generators.
+        skip_bad_items: leave out the items whose meta file is unreadable or invalid, and
+            keep one sentence per such file in ``problems``, instead of raising on the first
+            (for readers that report and go on, such as ``detector stats``).
     """
 
     def __init__(self, root: str | os.PathLike, representation: Representation = "mosaic",
                  split: str | None = None, ids: Sequence[str] | None = None,
                  transforms: Callable | None = None, fill_policy: FillPolicy = "error", *,
                  camera_fill: Mapping[str, float] | None = None, clip: bool = True,
-                 seed: int = 0) -> None:
+                 seed: int = 0, skip_bad_items: bool = False) -> None:
         if representation not in REPRESENTATIONS:
             raise InputError(f"unknown representation {representation!r}; choose one of "
                              f"{', '.join(REPRESENTATIONS)}")
@@ -226,11 +229,24 @@ class RawDetectionDataset(Dataset):
                              f"(first: {unknown[0]!r})")
         if len(set(chosen)) != len(chosen):
             raise InputError(f"{where}: ids are listed more than once")
-        self.ids: list[str] = list(chosen)
-        self._metas = [self._read_meta(i) for i in self.ids]
+        self.problems: list[str] = []
+        self.ids, self._metas = self._read_metas(chosen, skip_bad_items)
         self._cameras, self.camera_fill = self._camera_table(camera_fill)
 
     # -- meta ----------------------------------------------------------------------------
+    def _read_metas(self, chosen: Sequence[str], skip_bad: bool) -> tuple[list[str], list[dict]]:
+        ids, metas = [], []
+        for item_id in chosen:
+            try:
+                metas.append(self._read_meta(item_id))
+            except InputError as exc:
+                if not skip_bad:
+                    raise
+                self.problems.append(str(exc))
+                continue
+            ids.append(item_id)
+        return ids, metas
+
     def _read_meta(self, item_id: str) -> dict:
         path = self.root / "meta" / f"{item_id}.json"
         where = str(path)

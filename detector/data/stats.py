@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InputError
 from ..rawmeta import CAMERA_KEYS
 from . import CATEGORIES
 
@@ -54,13 +55,18 @@ def _histogram(values: list[float], bins: int) -> dict:
 
 
 def dataset_stats(root: str | os.PathLike, split: str | None = None, bins: int = 12) -> dict:
-    """Statistics of a canonical dataset (or one split of it) as a JSON-able dict."""
+    """Statistics of a canonical dataset (or one split of it) as a JSON-able dict.
+
+    An item whose meta or annotation file is bad is left out; ``problems`` holds one
+    sentence naming each such file.
+    """
     from .dataset import RawDetectionDataset
 
     # An explicit fill keeps items with missing settings in; the histograms use the raw
     # meta values and count the missing ones.
     ds = RawDetectionDataset(root, "mosaic", split=split, fill_policy="median",
-                             camera_fill={k: 1.0 for k in CAMERA_KEYS})
+                             camera_fill={k: 1.0 for k in CAMERA_KEYS}, skip_bad_items=True)
+    problems = list(ds.problems)  # one sentence per bad file; the other items still count
     names = list(CATEGORIES.values())
     objects = {n: 0 for n in names}
     difficult = {n: 0 for n in names}
@@ -70,12 +76,16 @@ def dataset_stats(root: str | os.PathLike, split: str | None = None, bins: int =
     image_sizes: dict[str, int] = {}
     camera_values: dict[str, list] = {k: [] for k in CAMERA_KEYS}
     for i in range(len(ds)):
+        try:
+            ann = ds.annotation(i)
+        except InputError as exc:
+            problems.append(str(exc))
+            continue
         meta = ds.meta(i)
         key = f"{meta['height']}x{meta['width']}"
         image_sizes[key] = image_sizes.get(key, 0) + 1
         for k in CAMERA_KEYS:
             camera_values[k].append(meta["camera"].get(k))
-        ann = ds.annotation(i)
         per_image.append(len(ann.objects))
         seen = set()
         for o in ann.objects:
@@ -88,7 +98,7 @@ def dataset_stats(root: str | os.PathLike, split: str | None = None, bins: int =
             images_with[n] += 1
     total_sizes = {b: sum(sizes[n][b] for n in names) for b, _, _ in SIZE_BUCKETS}
     return {
-        "dataset": str(ds.root), "source": ds.source, "split": split, "images": len(ds),
+        "dataset": str(ds.root), "source": ds.source, "split": split, "images": len(per_image),
         "image_sizes": image_sizes,
         "objects": {"total": sum(objects.values()), "per_class": objects,
                     "difficult": difficult, "images_with_class": images_with,
@@ -98,6 +108,7 @@ def dataset_stats(root: str | os.PathLike, split: str | None = None, bins: int =
                                   for b, lo, hi in SIZE_BUCKETS},
                       "total": total_sizes, "per_class": sizes},
         "camera": {k: _histogram(camera_values[k], bins) for k in CAMERA_KEYS},
+        "problems": problems,
     }
 
 

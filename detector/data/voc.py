@@ -82,7 +82,7 @@ def _flag(parent: ET.Element, tag: str, where: str) -> bool:
         return False
     try:
         return bool(int(float(raw)))
-    except ValueError:
+    except (ValueError, OverflowError):  # "abc", "inf"
         raise InputError(f"{where}: <{tag}> is {raw!r}, not 0 or 1") from None
 
 
