@@ -236,9 +236,19 @@ def load_profile(name_or_path: str | os.PathLike) -> SensorProfile:
     path = _resolve_profile_path(name_or_path)
     where = str(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise InputError(f"{where}: cannot read the sensor profile ({exc})") from None
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InputError(f"{where}: cannot read the sensor profile "
+                         f"({exc.strerror or exc})") from None
+    except yaml.YAMLError as exc:  # its message spans lines: say where, in one
+        mark, problem = getattr(exc, "problem_mark", None), getattr(exc, "problem", None)
+        line = f" (line {mark.line + 1})" if mark is not None else ""
+        raise InputError(f"{where}: not valid YAML{line}"
+                         + (f": {' '.join(str(problem).split())}" if problem else "")) from None
+    except UnicodeDecodeError:
+        raise InputError(f"{where}: not a UTF-8 text file, so not a sensor profile") from None
+    except RecursionError:  # "[[[[..."
+        raise InputError(f"{where}: not valid YAML (nested too deeply)") from None
     if not isinstance(data, Mapping):
         raise InputError(f"{where}: a sensor profile must be a mapping")
     f = _Fields(data, where)

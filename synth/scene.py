@@ -334,8 +334,12 @@ def load_scene_config(path: str | Path | None = None) -> dict:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise InputError(f"{path}: cannot read the scene config ({exc.strerror or exc})")
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a UTF-8 text file, so not a scene config") from None
     try:
         data = yaml.safe_load(text)
+    except RecursionError:
+        raise InputError(f"{path}: not valid YAML (nested too deeply)") from None
     except yaml.YAMLError as exc:
         line = getattr(getattr(exc, "problem_mark", None), "line", None)
         where = f" (line {line + 1})" if line is not None else ""

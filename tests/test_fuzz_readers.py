@@ -266,3 +266,29 @@ def test_stats_reports_bad_items_and_counts_the_rest(tmp_path, capfd):
     stats = json.loads((tmp_path / "st" / "stats.json").read_text())
     assert stats["images"] == 4 and len(stats["problems"]) == 2
     assert out.startswith("4 images")
+
+
+def test_corrupted_scene_configs_and_sensor_profiles_are_one_sentence_each(tmp_path):
+    """``synth`` reading its own YAML: the shipped scene config and sensor profiles,
+    corrupted, are :class:`synth.errors.InputError` naming the file, or load."""
+    from synth.errors import InputError
+    from synth.profiles import load_profile
+    from synth.scene import load_scene_config
+
+    scenes = Path(__file__).resolve().parents[1] / "scenes"
+    sources = [(scenes / "street.yaml", load_scene_config)]
+    sources += [(p, load_profile) for p in sorted((scenes / "sensors").glob("*.yaml"))]
+    rng = np.random.default_rng(SEED)
+    outcomes = {"loaded": 0, "refused": 0}
+    for k in range(60):
+        src, load = sources[k % len(sources)]
+        p = tmp_path / f"v{k:02d}-{src.name}"
+        p.write_bytes(corrupt(src.read_bytes(), ("truncated", "bit-flipped", "zeroed")[k % 3],
+                              rng))
+        try:
+            load(p)
+            outcomes["loaded"] += 1
+        except InputError as exc:
+            assert str(exc).startswith(f"{p}: ") and "\n" not in str(exc), str(exc)
+            outcomes["refused"] += 1
+    assert outcomes["refused"]
