@@ -292,3 +292,46 @@ def test_corrupted_scene_configs_and_sensor_profiles_are_one_sentence_each(tmp_p
             assert str(exc).startswith(f"{p}: ") and "\n" not in str(exc), str(exc)
             outcomes["refused"] += 1
     assert outcomes["refused"]
+
+
+@pytest.mark.parametrize("raw_format", ["dng", "npy"])
+def test_predict_on_a_dataset_reports_bad_items_and_goes_on(tiny_checkpoint, tmp_path, capfd,
+                                                            raw_format):
+    """A canonical dataset with a bad meta file and three corrupted raw files (truncated,
+    header claiming 100000 x 100000, emptied): the good items are still predicted."""
+    from fixtures_canonical import make_canonical_dataset
+
+    root = make_canonical_dataset(tmp_path / "ds", n=6, size=(40, 60), seed=5,
+                                  raw_format=raw_format)
+    (root / "meta" / "000000.json").write_text("{\"id\": ")
+    raws = {i: root / "raw" / f"{i}.{raw_format}" for i in ("000001", "000002", "000003")}
+    raws["000001"].write_bytes(raws["000001"].read_bytes()[:300])
+    data = raws["000002"].read_bytes()
+    if raw_format == "npy":  # the header's shape
+        data = data.replace(b"(40, 60)", b"(100000, 100000)")
+    else:  # ImageWidth / ImageLength, LONG entries of IFD0
+        import tifffile
+
+        with tifffile.TiffFile(raws["000002"]) as tf:
+            offsets = [tf.pages[0].tags[t].offset for t in (256, 257)]
+        data = bytearray(data)
+        for off in offsets:
+            data[off + 8: off + 12] = (100000).to_bytes(4, "little")
+        data = bytes(data)
+    raws["000002"].write_bytes(data)
+    raws["000003"].write_bytes(b"")
+    out = tmp_path / "pred"
+    rc = main(["predict", "--checkpoint", str(tiny_checkpoint), str(root), "--out", str(out),
+               "--quiet"])
+    _, err = capfd.readouterr()
+    summary = json.loads((out / "predictions.json").read_text())
+    assert rc == 2
+    assert [w["source"] for w in summary["written"]] == [f"{root}:000004", f"{root}:000005"]
+    failed = summary["failed"]
+    assert len(failed) == 4
+    meta = root / "meta" / "000000.json"
+    assert failed[str(meta)].startswith(f"{meta}: ")
+    for i, path in raws.items():
+        assert failed[f"{root}:{i}"].startswith(f"{path}: "), failed[f"{root}:{i}"]
+    assert "100000" in failed[f"{root}:000002"]
+    assert len(assert_only_our_lines(err, "predict")) == 4

@@ -68,26 +68,35 @@ def _check_stored_shape(shape: Sequence[int], expect: tuple[int, int] | None,
                          f"{MAX_RAW_PIXELS / 1e6:.0f} megapixels; not read")
 
 
-def _read_npy(path: Path, expect: tuple[int, int] | None, where: str) -> np.ndarray:
+def _npy_header(path: Path, where: str) -> tuple[tuple[int, ...], np.dtype]:
+    """Shape and dtype from a ``.npy`` header, without reading the data."""
+    from numpy.lib import format as npy_format
+
     try:
-        # memory-mapped first: the header's shape and dtype are checked before any data
-        # are read, and a file shorter than its header claims fails here
-        stored = np.load(path, mmap_mode="r", allow_pickle=False)
+        with open(path, "rb") as fh:
+            version = npy_format.read_magic(fh)
+            read = (npy_format.read_array_header_1_0 if version == (1, 0)
+                    else npy_format.read_array_header_2_0)
+            shape, _, dtype = read(fh)
     except FileNotFoundError:
         raise InputError(f"{where}: no such raw file") from None
     except Exception as exc:  # noqa: BLE001 - numpy on a corrupt header: many kinds
         raise InputError(f"{where}: not a readable .npy array "
                          f"({describe_exception(exc)})") from None
-    if not isinstance(stored, np.ndarray) or not (
-            np.issubdtype(stored.dtype, np.floating) or np.issubdtype(stored.dtype, np.integer)):
-        raise InputError(f"{where}: raw array has dtype {getattr(stored, 'dtype', '?')}, "
-                         "expected numbers")
-    _check_stored_shape(stored.shape, expect, where)
+    return tuple(shape), dtype
+
+
+def _read_npy(path: Path, expect: tuple[int, int] | None, where: str) -> np.ndarray:
+    shape, dtype = _npy_header(path, where)
+    if not (np.issubdtype(dtype, np.floating) or np.issubdtype(dtype, np.integer)):
+        raise InputError(f"{where}: raw array has dtype {dtype}, expected numbers")
+    _check_stored_shape(shape, expect, where)
     try:
-        return np.array(stored)
-    except Exception as exc:  # noqa: BLE001 - an I/O error or out of memory while reading
-        raise InputError(f"{where}: cannot read the .npy data ({describe_exception(exc)})"
-                         ) from None
+        # memory-mapped: a file shorter than its header claims fails here, unread
+        return np.array(np.load(path, mmap_mode="r", allow_pickle=False))
+    except Exception as exc:  # noqa: BLE001 - numpy on corrupt data, an I/O error, ...
+        raise InputError(f"{where}: not a readable .npy array "
+                         f"({describe_exception(exc)})") from None
 
 
 def read_raw_array(path: Path, where: str | None = None,

@@ -156,17 +156,31 @@ def rgb_file_item(path: str | os.PathLike) -> PredictItem:
                        camera={}, display=arr)
 
 
-def dataset_items(spec: str, representation: str) -> Iterator[PredictItem]:
-    """Every selected item of a canonical dataset (spec ``PATH[#SPLIT]``)."""
+def dataset_items(spec: str, representation: str,
+                  failed: dict[str, str] | None = None) -> Iterator[PredictItem]:
+    """Every selected item of a canonical dataset (spec ``PATH[#SPLIT]``).
+
+    With ``failed``, an item whose files are bad is recorded there (``"PATH:ID"`` -> one
+    sentence naming the file) and the other items still come; without, it raises.
+    """
     from PIL import Image
 
     from ..data.dataset import RawDetectionDataset
     from ..data.spec import parse_data_spec
 
     s = parse_data_spec(spec)
-    ds = RawDetectionDataset(s.path, representation=representation, split=s.split)
+    ds = RawDetectionDataset(s.path, representation=representation, split=s.split,
+                             skip_bad_items=failed is not None)
+    for problem in ds.problems:
+        failed[problem.split(": ", 1)[0]] = problem  # type: ignore[index]  # by file
     for i in range(len(ds)):
-        image, target, _ = ds[i]
+        try:
+            image, target, _ = ds[i]
+        except InputError as exc:
+            if failed is None:
+                raise
+            failed[f"{s.path}:{ds.ids[i]}"] = str(exc)
+            continue
         meta = ds.meta(i)
         scale = 2.0 if representation == "packed" else 1.0
         rgb_rel = meta.get("rgb_file")
@@ -294,7 +308,9 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
     """Detect on every input and write ``NAME.png`` + ``NAME.json`` per item.
 
     Returns ``{"written": [{"png", "json", "source", "detections"}], "failed": {input:
-    message}}``; a bad input is reported and the others go on.
+    message}}``; a bad input is reported and the others go on. In a dataset input a bad
+    item is reported on its own (key ``"PATH:ID"``, or the bad meta file's path) and the
+    dataset's other items still run.
     """
     import torch
     from tqdm import tqdm
@@ -312,7 +328,7 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
     def items_of(inp: str) -> Iterator[PredictItem]:
         what = check_input_kind(inp, model.kind)
         if what == "dataset":
-            yield from dataset_items(inp, model.representation)
+            yield from dataset_items(inp, model.representation, failed)
         elif what == "raw":
             yield raw_file_item(inp, model.representation, factor=factor, crop=crop)
         else:
