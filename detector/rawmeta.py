@@ -9,6 +9,13 @@ Reading goes through rawpy/LibRaw (``raw.other``, ``raw_pattern``, black and whi
 levels). Where LibRaw cannot decode the image data (a truncated file, an unsupported
 variant), the EXIF tags are read with ``exifread`` so the four camera parameters still
 come out, with ``decodable=False``. This module never imports Mitsuba.
+
+Files come from strangers, so every LibRaw call goes through :func:`read_with_libraw`:
+the size the header claims is checked before anything is decoded (a corrupt header may
+claim 100000 x 100000 photosites), any failure of any type becomes one sentence naming
+the file (:class:`RawFileError`), and what LibRaw prints on stderr ("data corrupted at
+...") is captured and summarised per file (``libraw_messages``) instead of reaching the
+user's terminal.
 """
 
 from __future__ import annotations
@@ -161,7 +168,8 @@ def check_claimed_size(path: str, raw, max_pixels: int = MAX_RAW_PIXELS) -> None
     (a corrupted header may claim 100000 x 100000 photosites)."""
     try:
         sizes = raw.sizes
-        dims = [(int(sizes.raw_width), int(sizes.raw_height)), (int(sizes.width), int(sizes.height))]
+        dims = [(int(sizes.raw_width), int(sizes.raw_height)),
+                (int(sizes.width), int(sizes.height))]
     except Exception as exc:  # noqa: BLE001 - any failure of a stranger's header
         raise RawFileError(path, f"LibRaw cannot read the image size ({describe_exception(exc)})"
                            ) from None

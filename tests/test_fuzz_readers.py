@@ -92,7 +92,7 @@ def test_inspect_gives_one_entry_or_sentence_per_variant(variants, capfd):
     lines = assert_only_our_lines(err, "inspect")
     errors = [ln for ln in lines if ": error: " in ln]
     assert len(errors) == len(failed)
-    for e, line in zip(failed, errors):
+    for e, line in zip(failed, errors, strict=True):
         assert e["error"].startswith(f"{e['path']}: ") and line.endswith(e["error"])
     for e in entries:
         if not e["error"]:  # a row: some camera setting came out

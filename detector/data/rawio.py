@@ -181,8 +181,8 @@ def downsample_raw_file(path: str | os.PathLike, factor: int = 10,
     return RawImage(path=path, mosaic=out, cfa_pattern="RGGB", white_level=white - black,
                     black_level=black, black_level_per_site=site_black, file_white_level=white,
                     camera=dec.meta.camera(), make=dec.meta.make, model=dec.meta.model,
-                    source_shape=dec.shape, factor=int(factor), crop=dec.crop, source_cfa_pattern=pattern,
-                    libraw_messages=messages)
+                    source_shape=dec.shape, factor=int(factor), crop=dec.crop,
+                    source_cfa_pattern=pattern, libraw_messages=messages)
 
 
 __all__ = ["RawImage", "downsample_raw_file", "read_raw_mosaic"]
