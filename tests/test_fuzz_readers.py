@@ -335,3 +335,32 @@ def test_predict_on_a_dataset_reports_bad_items_and_goes_on(tiny_checkpoint, tmp
         assert failed[f"{root}:{i}"].startswith(f"{path}: "), failed[f"{root}:{i}"]
     assert "100000" in failed[f"{root}:000002"]
     assert len(assert_only_our_lines(err, "predict")) == 4
+
+
+class _Touches:
+    """Unpickling this would create a file: the stranger's code a checkpoint must not run."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def __reduce__(self):
+        return (Path.touch, (self.path,))
+
+
+def test_a_file_that_is_not_a_checkpoint_gets_our_sentence_alone(realraw, tmp_path, capfd):
+    marker = tmp_path / "the-pickle-ran"
+    fake = tmp_path / "fake.pt"
+    fake.write_text("not a checkpoint\n")
+    evil = tmp_path / "evil.pt"
+    torch.save({"format": "rawsight-checkpoint", "payload": _Touches(marker)}, evil)
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(evil.read_bytes()[:200])
+    for path in (fake, evil, truncated, realraw / "canon-350d.dng"):
+        rc = main(["predict", "--checkpoint", str(path), str(realraw / "canon-350d.dng"),
+                   "--out", str(tmp_path / "pred"), "--quiet"])
+        out, err = capfd.readouterr()
+        assert rc == 2 and out == ""
+        (line,) = err.splitlines()
+        assert line.startswith(f"detector predict: error: {path}: not a readable checkpoint")
+        assert "weights_only" not in line and "trust" not in line
+    assert not marker.exists()
