@@ -120,7 +120,8 @@ def test_prepare_reports_every_bad_variant_and_goes_on(variants, realraw, pascal
     good = next(realraw.glob(f"*{suffix}"))
     meta = read_raw_metadata(good)
     crop = fit_crop((meta.height, meta.width), FACTOR, (6, 6, 16, 18))
-    # the unchanged file last: it must still be prepared after all the bad ones
+    # the unchanged file last: the RW2 must still be prepared after all the bad ones (not
+    # the DNG: LibRaw takes its black level from uninitialised memory, see test_prepare)
     root = _pascalraw_tree(tmp_path / "tree", [*chosen, good], pascalraw_annotations)
     out = tmp_path / "out"
     rc = main(["prepare", "pascalraw", "--root", str(root), "--out", str(out), "--no-progress",
@@ -131,8 +132,9 @@ def test_prepare_reports_every_bad_variant_and_goes_on(variants, realraw, pascal
     assert counts["found"] == len(chosen) + 1
     assert counts["prepared"] + counts["skipped"] == counts["found"]
     assert rc == (2 if counts["skipped"] else 0)
-    last = f"2014_{len(chosen):06d}"
-    assert last in json.loads((out / "manifest.json").read_text())["ids"]
+    if suffix == ".rw2":
+        last = f"2014_{len(chosen):06d}"
+        assert last in json.loads((out / "manifest.json").read_text())["ids"]
     lines = assert_only_our_lines(err, "prepare")
     skipped = [ln for ln in lines if " skipped " in ln]
     assert len(skipped) == counts["skipped"]
@@ -153,7 +155,8 @@ def tiny_checkpoint(tmp_path_factory) -> Path:
 
 def test_predict_reports_every_bad_variant_and_goes_on(variants, realraw, tiny_checkpoint,
                                                        tmp_path, capfd):
-    inputs = [*variants, realraw / "canon-350d.dng"]
+    good = realraw / "panasonic-lx3.rw2"  # (the DNG's black level is not reliable)
+    inputs = [*variants, good]
     out = tmp_path / "pred"
     rc = main(["predict", "--checkpoint", str(tiny_checkpoint), *map(str, inputs),
                "--out", str(out), "--factor", str(FACTOR), "--quiet"])
@@ -162,7 +165,7 @@ def test_predict_reports_every_bad_variant_and_goes_on(variants, realraw, tiny_c
     written = {w["source"] for w in summary["written"]}
     failed = summary["failed"]
     assert written | set(failed) == {str(p) for p in inputs} and not written & set(failed)
-    assert str(realraw / "canon-350d.dng") in written
+    assert str(good) in written
     assert rc == (2 if failed else 0)
     for source, message in failed.items():
         assert message.startswith(f"{source}: "), message
