@@ -33,6 +33,12 @@ from torch.utils.data import ConcatDataset, Dataset
 from rawsight_format.camera import CAMERA_KEYS, is_camera_value, parse_camera_value
 from rawsight_format.folder import read_item_meta
 from rawsight_format.manifest import read_id_list, read_manifest
+from rawsight_format.rawmeta import (
+    MAX_RAW_PIXELS,
+    RawFileError,
+    describe_exception,
+    read_with_libraw,
+)
 from rawsight_format.schema import CATEGORY_IDS, check_id
 from rawsight_format.voc import VocAnnotation, read_voc
 
@@ -43,45 +49,92 @@ from .camera import FillPolicy, camera_vector
 Representation = Literal["mosaic", "packed", "rgb"]
 REPRESENTATIONS: tuple[str, ...] = ("mosaic", "packed", "rgb")
 
-def read_raw_array(path: Path, where: str | None = None) -> np.ndarray:
-    """The stored mosaic of one item: ``raw/ID.npy`` (float) or ``raw/ID.dng`` (uint16)."""
-    where = where or str(path)
-    if path.suffix.lower() == ".npy":
-        try:
-            arr = np.load(path, allow_pickle=False)
-        except FileNotFoundError:
-            raise InputError(f"{where}: no such raw file") from None
-        except (OSError, ValueError, EOFError) as exc:
-            raise InputError(f"{where}: not a readable .npy array ({exc})") from None
-        if not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
-            raise InputError(f"{where}: raw array has dtype {arr.dtype}, expected numbers")
-        return arr
-    if not path.is_file():
-        raise InputError(f"{where}: no such raw file")
-    arr = _read_plain_cfa_dng(path, where)
-    if arr is not None:
-        return arr
-    import rawpy
+def _check_stored_shape(shape: Sequence[int], expect: tuple[int, int] | None,
+                        where: str) -> None:
+    """Refuse a stored mosaic whose header claims another or an absurd shape, before its
+    data are read (a corrupt header may claim 100000 x 100000)."""
+    shape = tuple(int(v) for v in shape)
+    if len(shape) != 2:
+        raise InputError(f"{where}: raw data has shape {shape}, expected H x W")
+    if expect is not None and shape != tuple(expect):
+        raise InputError(f"{where}: raw data is {shape[0]} x {shape[1]}, but its meta file "
+                         f"says {expect[0]} x {expect[1]}")
+    if shape[0] * shape[1] > MAX_RAW_PIXELS:
+        raise InputError(f"{where}: raw data claims {shape[0]} x {shape[1]} sites, more than "
+                         f"{MAX_RAW_PIXELS / 1e6:.0f} megapixels; not read")
+
+
+def _npy_header(path: Path, where: str) -> tuple[tuple[int, ...], np.dtype]:
+    """Shape and dtype from a ``.npy`` header, without reading the data."""
+    from numpy.lib import format as npy_format
 
     try:
-        with rawpy.imread(str(path)) as raw:
-            return raw.raw_image_visible.copy()
-    except (rawpy.LibRawError, OSError, ValueError) as exc:
-        raise InputError(f"{where}: LibRaw cannot read it ({type(exc).__name__}: {exc})") from None
+        with open(path, "rb") as fh:
+            version = npy_format.read_magic(fh)
+            read = (npy_format.read_array_header_1_0 if version == (1, 0)
+                    else npy_format.read_array_header_2_0)
+            shape, _, dtype = read(fh)
+    except FileNotFoundError:
+        raise InputError(f"{where}: no such raw file") from None
+    except Exception as exc:  # noqa: BLE001 - numpy on a corrupt header: many kinds
+        raise InputError(f"{where}: not a readable .npy array "
+                         f"({describe_exception(exc)})") from None
+    return tuple(shape), dtype
+
+
+def _read_npy(path: Path, expect: tuple[int, int] | None, where: str) -> np.ndarray:
+    shape, dtype = _npy_header(path, where)
+    if not (np.issubdtype(dtype, np.floating) or np.issubdtype(dtype, np.integer)):
+        raise InputError(f"{where}: raw array has dtype {dtype}, expected numbers")
+    _check_stored_shape(shape, expect, where)
+    try:
+        # memory-mapped: a file shorter than its header claims fails here, unread
+        return np.array(np.load(path, mmap_mode="r", allow_pickle=False))
+    except Exception as exc:  # noqa: BLE001 - numpy on corrupt data, an I/O error, ...
+        raise InputError(f"{where}: not a readable .npy array "
+                         f"({describe_exception(exc)})") from None
+
+
+def read_raw_array(path: Path, where: str | None = None,
+                   expect: tuple[int, int] | None = None) -> np.ndarray:
+    """The stored mosaic of one item: ``raw/ID.npy`` (float) or ``raw/ID.dng`` (uint16).
+
+    ``expect``: the ``(H, W)`` the meta file gives; a file claiming another shape (or more
+    than :data:`rawsight_format.rawmeta.MAX_RAW_PIXELS`) is refused before its data are read. Any
+    failure is an :class:`InputError` naming the file.
+    """
+    where = where or str(path)
+    if path.suffix.lower() == ".npy":
+        return _read_npy(path, expect, where)
+    if not path.is_file():
+        raise InputError(f"{where}: no such raw file")
+    arr = _read_plain_cfa_dng(path, where, expect)
+    if arr is not None:
+        return arr
+    try:
+        arr, _ = read_with_libraw(str(path), lambda raw: raw.raw_image_visible.copy())
+    except RawFileError as exc:
+        raise InputError(f"{where}: {exc.problem}") from None
+    _check_stored_shape(arr.shape, expect, where)
+    return arr
 
 
 _RGGB_CFA_TAG = bytes([0, 1, 1, 2])
 
 
-def _read_plain_cfa_dng(path: Path, where: str) -> np.ndarray | None:
+def _read_plain_cfa_dng(path: Path, where: str,
+                        expect: tuple[int, int] | None = None) -> np.ndarray | None:
     """The mosaic of a DNG whose first IFD is the whole CFA image (what ``synth`` writes).
 
     Read with tifffile: faster than LibRaw for small files, and free of LibRaw's OpenMP,
     which is not safe in forked DataLoader workers. ``None`` for any other DNG layout
     (raw data in a sub-IFD, an ActiveArea), which then goes through LibRaw.
     """
+    import logging
+
     import tifffile
 
+    logging.getLogger("tifffile").setLevel(logging.CRITICAL)  # logs every odd tag it meets
     try:
         with tifffile.TiffFile(path) as tf:
             page = tf.pages[0]
@@ -92,11 +145,12 @@ def _read_plain_cfa_dng(path: Path, where: str) -> np.ndarray | None:
                 letters = "".join("RGB"[b] if b < 3 else "?" for b in bytes(cfa.value)[:4])
                 raise InputError(f"{where}: the stored mosaic is {letters}; canonical mosaics "
                                  "are RGGB")
+            _check_stored_shape(page.shape, expect, where)
             return page.asarray()
     except InputError:
         raise
-    except (tifffile.TiffFileError, OSError, ValueError, KeyError, IndexError) as exc:
-        raise InputError(f"{where}: not a readable DNG ({type(exc).__name__}: {exc})") from None
+    except Exception as exc:  # noqa: BLE001 - tifffile / numpy on a corrupt file: many kinds
+        raise InputError(f"{where}: not a readable DNG ({describe_exception(exc)})") from None
 
 
 def _takes_rng(fn: Callable) -> bool:
@@ -130,13 +184,16 @@ class RawDetectionDataset(Dataset):
             saved with a model), used with ``fill_policy="median"``.
         clip: clip the normalised image to [0, 1].
         seed: base seed of the per-item augmentation generators.
+        skip_bad_items: leave out the items whose meta file is unreadable or invalid, and
+            keep one sentence per such file in ``problems``, instead of raising on the first
+            (for readers that report and go on, such as ``detector stats``).
     """
 
     def __init__(self, root: str | os.PathLike, representation: Representation = "mosaic",
                  split: str | None = None, ids: Sequence[str] | None = None,
                  transforms: Callable | None = None, fill_policy: FillPolicy = "error", *,
                  camera_fill: Mapping[str, float] | None = None, clip: bool = True,
-                 seed: int = 0) -> None:
+                 seed: int = 0, skip_bad_items: bool = False) -> None:
         if representation not in REPRESENTATIONS:
             raise InputError(f"unknown representation {representation!r}; choose one of "
                              f"{', '.join(REPRESENTATIONS)}")
@@ -177,11 +234,24 @@ class RawDetectionDataset(Dataset):
                              f"(first: {unknown[0]!r})")
         if len(set(chosen)) != len(chosen):
             raise InputError(f"{where}: ids are listed more than once")
-        self.ids: list[str] = list(chosen)
-        self._metas = [self._read_meta(i) for i in self.ids]
+        self.problems: list[str] = []
+        self.ids, self._metas = self._read_metas(chosen, skip_bad_items)
         self._cameras, self.camera_fill = self._camera_table(camera_fill)
 
     # -- meta ----------------------------------------------------------------------------
+    def _read_metas(self, chosen: Sequence[str], skip_bad: bool) -> tuple[list[str], list[dict]]:
+        ids, metas = [], []
+        for item_id in chosen:
+            try:
+                metas.append(self._read_meta(item_id))
+            except InputError as exc:
+                if not skip_bad:
+                    raise
+                self.problems.append(str(exc))
+                continue
+            ids.append(item_id)
+        return ids, metas
+
     def _read_meta(self, item_id: str) -> dict:
         m, raw_path, rgb_path = read_item_meta(self.root, item_id)  # the format's checks
         path = self.root / "meta" / f"{item_id}.json"
@@ -262,10 +332,7 @@ class RawDetectionDataset(Dataset):
     def normalised_mosaic(self, i: int) -> np.ndarray:
         """``H x W`` float32 mosaic of item ``i`` normalised by its black and white level."""
         m = self._metas[i]
-        arr = read_raw_array(m["_raw_path"])
-        if arr.shape != (m["height"], m["width"]):
-            raise InputError(f"{m['_raw_path']}: raw data is {tuple(arr.shape)}, but "
-                             f"{m['_path']} says {m['height']} x {m['width']}")
+        arr = read_raw_array(m["_raw_path"], expect=(m["height"], m["width"]))
         black, white = float(m["black_level"]), float(m["white_level"])
         out = (arr.astype(np.float32) - np.float32(black)) * np.float32(1.0 / (white - black))
         if not np.isfinite(out).all():

@@ -38,6 +38,7 @@ import numpy as np
 from rawsight_format.folder import DatasetFolder, npy_bytes, png_bytes
 from rawsight_format.jsonio import write_report_json
 from rawsight_format.manifest import read_manifest, split_ids
+from rawsight_format.rawmeta import describe_exception
 from rawsight_format.schema import ID_RE
 from rawsight_format.version import rawsight_version
 from rawsight_format.voc import VocAnnotation, VocObject, read_voc
@@ -199,6 +200,8 @@ def prepare_item(task: dict) -> dict:
         result["file"] = str(xml_path)
         canon = _convert_annotation(ann, item_id, W, H, str(xml_path))
         result["file"] = str(raw_path)
+        if img.libraw_messages:
+            result["warnings"].append(f"{raw_path}: {img.libraw_messages}")
         missing = [k for k, v in img.camera.items() if v is None]
         if missing:
             result["warnings"].append(f"{raw_path}: no {', '.join(missing)} in the file; "
@@ -235,8 +238,9 @@ def prepare_item(task: dict) -> dict:
         result["status"] = "prepared"
     except InputError as exc:
         result["problem"] = str(exc)
-    except (OSError, MemoryError, ValueError) as exc:  # disk full, out of memory, ...
-        result["problem"] = f"{result['file'] or item_id}: {type(exc).__name__}: {exc}"
+    except Exception as exc:  # noqa: BLE001 - disk full, out of memory, a decoder's bug ...
+        result["problem"] = (f"{result['file'] or item_id}: cannot be prepared "
+                             f"({describe_exception(exc)})")
     return result
 
 

@@ -34,6 +34,7 @@ from ..errors import InputError
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
 COLOURS = {1: (255, 64, 64), 2: (64, 220, 64), 3: (80, 160, 255)}
+MIN_INPUT_SIDE = 8  #: smallest model-input side (sites) predict runs on
 
 
 @dataclass
@@ -105,7 +106,8 @@ def fit_crop(shape: tuple[int, int], factor: int, crop: Sequence[int]) -> tuple[
 def raw_file_item(path: str | os.PathLike, representation: str, *, factor: int = 10,
                   crop: Sequence[int] | None = None) -> PredictItem:
     """A raw camera file, down-sampled like ``detector prepare``, ready for a raw model."""
-    from rawsight_format.rawmeta import read_raw_metadata
+
+    from rawsight_format.rawmeta import RawFileError, visible_size
 
     from ..data.bayer import PAPER_CROP
     from ..data.rawio import downsample_raw_file, read_raw_mosaic
@@ -119,12 +121,18 @@ def raw_file_item(path: str | os.PathLike, representation: str, *, factor: int =
         mosaic = mosaic[: mosaic.shape[0] // 2 * 2, : mosaic.shape[1] // 2 * 2]
         eff_crop = (dr, 0, dc, 0)
     else:
-        meta = read_raw_metadata(path)
         want = tuple(crop) if crop is not None else PAPER_CROP
-        if crop is None and meta.width and meta.height:
-            want = fit_crop((int(meta.height), int(meta.width)), factor, want)
+        if crop is None and os.path.isfile(path):
+            try:
+                want = fit_crop(visible_size(path), factor, want)
+            except RawFileError as exc:
+                raise InputError(str(exc)) from None
         img = downsample_raw_file(path, factor=factor, crop=want)
         mosaic, eff_crop = img.mosaic, img.crop
+    if mosaic.shape[0] < MIN_INPUT_SIDE or mosaic.shape[1] < MIN_INPUT_SIDE:
+        raise InputError(f"{path}: the model input would be {mosaic.shape[0]} x "
+                         f"{mosaic.shape[1]} sites, too small to detect in (at least "
+                         f"{MIN_INPUT_SIDE} per side)")
     mosaic01 = np.clip(mosaic / np.float32(img.white_level), 0.0, 1.0)
     image, scale = _model_image(mosaic01, representation)
     stem = Path(path).name.replace(".", "_")
@@ -133,7 +141,8 @@ def raw_file_item(path: str | os.PathLike, representation: str, *, factor: int =
                        info={"make": img.make, "model": img.model, "factor": factor,
                              "crop": list(eff_crop) if eff_crop else None,
                              "source_shape": list(img.source_shape or ()),
-                             "source_cfa_pattern": img.source_cfa_pattern})
+                             "source_cfa_pattern": img.source_cfa_pattern,
+                             "libraw_messages": img.libraw_messages})
 
 
 def rgb_file_item(path: str | os.PathLike) -> PredictItem:
@@ -151,17 +160,31 @@ def rgb_file_item(path: str | os.PathLike) -> PredictItem:
                        camera={}, display=arr)
 
 
-def dataset_items(spec: str, representation: str) -> Iterator[PredictItem]:
-    """Every selected item of a canonical dataset (spec ``PATH[#SPLIT]``)."""
+def dataset_items(spec: str, representation: str,
+                  failed: dict[str, str] | None = None) -> Iterator[PredictItem]:
+    """Every selected item of a canonical dataset (spec ``PATH[#SPLIT]``).
+
+    With ``failed``, an item whose files are bad is recorded there (``"PATH:ID"`` -> one
+    sentence naming the file) and the other items still come; without, it raises.
+    """
     from PIL import Image
 
     from ..data.dataset import RawDetectionDataset
     from ..data.spec import parse_data_spec
 
     s = parse_data_spec(spec)
-    ds = RawDetectionDataset(s.path, representation=representation, split=s.split)
+    ds = RawDetectionDataset(s.path, representation=representation, split=s.split,
+                             skip_bad_items=failed is not None)
+    for problem in ds.problems:
+        failed[problem.split(": ", 1)[0]] = problem  # type: ignore[index]  # by file
     for i in range(len(ds)):
-        image, target, _ = ds[i]
+        try:
+            image, target, _ = ds[i]
+        except InputError as exc:
+            if failed is None:
+                raise
+            failed[f"{s.path}:{ds.ids[i]}"] = str(exc)
+            continue
         meta = ds.meta(i)
         scale = 2.0 if representation == "packed" else 1.0
         rgb_rel = meta.get("rgb_file")
@@ -288,12 +311,15 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
     """Detect on every input and write ``NAME.png`` + ``NAME.json`` per item.
 
     Returns ``{"written": [{"png", "json", "source", "detections"}], "failed": {input:
-    message}}``; a bad input is reported and the others go on.
+    message}}``; a bad input is reported and the others go on. In a dataset input a bad
+    item is reported on its own (key ``"PATH:ID"``, or the bad meta file's path) and the
+    dataset's other items still run.
     """
     import torch
     from tqdm import tqdm
 
     from rawsight_format.jsonio import write_report_json
+    from rawsight_format.rawmeta import describe_exception
 
     from ..data.camera import camera_vector
 
@@ -306,7 +332,7 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
     def items_of(inp: str) -> Iterator[PredictItem]:
         what = check_input_kind(inp, model.kind)
         if what == "dataset":
-            yield from dataset_items(inp, model.representation)
+            yield from dataset_items(inp, model.representation, failed)
         elif what == "raw":
             yield raw_file_item(inp, model.representation, factor=factor, crop=crop)
         else:
@@ -345,6 +371,8 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
                                 "detections": len(dets)})
         except InputError as exc:
             failed[inp] = str(exc)
+        except Exception as exc:  # noqa: BLE001 - one input must not end the batch
+            failed[inp] = f"{inp}: cannot be processed ({describe_exception(exc)})"
     write_report_json(out_dir / "predictions.json", {"written": written, "failed": failed})
     return {"written": written, "failed": failed}
 
