@@ -116,8 +116,7 @@ def test_raw_cam_equals_raw_at_initialisation():
     with torch.no_grad():
         x = torch.rand(2, 1, 64, 96)
         f_raw = raw.frcnn.backbone(x)
-        with cam.frcnn.backbone.conditioned(CAMERAS):
-            f_cam = cam.frcnn.backbone(x)
+        f_cam = cam.frcnn.backbone(x, CAMERAS)
     assert list(f_raw) == list(f_cam) == ["0", "1", "2", "3", "pool"]
     assert all(torch.equal(f_raw[k], f_cam[k]) for k in f_raw)
     d_raw, d_cam = raw.detect(images), cam.detect(images, CAMERAS)
@@ -136,8 +135,8 @@ def test_raw_cam_output_depends_on_camera_after_training(gate, attention):
 
     def features(cams):
         model.eval()
-        with torch.no_grad(), model.frcnn.backbone.conditioned(cams):
-            return model.frcnn.backbone(x)
+        with torch.no_grad():
+            return model.frcnn.backbone(x, cams)
 
     before = features(low), features(high)
     assert all(torch.equal(before[0][k], before[1][k]) for k in before[0]), "identity at init"
@@ -169,8 +168,7 @@ def test_gate_multiplies_every_fpn_level_by_the_broadcast_vector():
     with torch.no_grad():
         plain = model.frcnn.backbone.inner(x)
         scale, shift = enc(CAMERAS)
-        with model.frcnn.backbone.conditioned(CAMERAS):
-            gated = model.frcnn.backbone(x)
+        gated = model.frcnn.backbone(x, CAMERAS)
     assert shift is None and scale.shape == (2, 256)
     for k in plain:
         torch.testing.assert_close(gated[k], plain[k] * scale[:, :, None, None])

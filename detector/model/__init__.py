@@ -199,7 +199,6 @@ def build_from_config(cfg: ModelConfig, *, camera_stats: CameraStats | None = No
     branch), so ``raw`` and ``raw-cam`` built after the same ``torch.manual_seed`` share
     identical weights for their common part.
     """
-    from torchvision.models.detection import FasterRCNN
     from torchvision.models.detection.anchor_utils import AnchorGenerator
     from torchvision.models.detection.faster_rcnn import FastRCNNPredictor, TwoMLPHead
     from torchvision.ops import MultiScaleRoIAlign
@@ -207,6 +206,7 @@ def build_from_config(cfg: ModelConfig, *, camera_stats: CameraStats | None = No
     from .backbone import FPN_LEVELS, ConditionedBackbone, build_fpn_backbone, default_anchor_sizes
     from .camera_encoder import CameraEncoder
     from .detector import Detector, no_resize_transform
+    from .faster_rcnn import ConditionedFasterRCNN
     from .ignore_regions import make_ignore_aware
 
     raw = cfg.kind != "rgb"
@@ -229,7 +229,7 @@ def build_from_config(cfg: ModelConfig, *, camera_stats: CameraStats | None = No
                                    repeat_input=3 if cfg.stem == "replicate" else 1)
     box_head = TwoMLPHead(backbone.out_channels * 7 * 7, cfg.box_head_width)
     box_predictor = FastRCNNPredictor(cfg.box_head_width, cfg.num_classes)
-    frcnn = FasterRCNN(
+    frcnn = ConditionedFasterRCNN(
         backbone, num_classes=None, rpn_anchor_generator=anchors, box_roi_pool=roi_pool,
         box_head=box_head, box_predictor=box_predictor,
         min_size=cfg.min_size or 800, max_size=cfg.max_size or 1333,

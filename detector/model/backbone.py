@@ -10,17 +10,17 @@ vector broadcast over height and width (``film``: ``scale * f + shift``).
 Shapes: input ``B x C_in x H x W`` (normalised); output an ``OrderedDict`` of
 ``B x 256 x h_l x w_l`` feature maps, as torchvision's detection models expect.
 
-The camera settings of the batch reach the backbone through :meth:`ConditionedBackbone.
-conditioned` (a context manager that :class:`detector.model.detector.Detector` opens around
-each forward), never through ``targets``.
+The camera settings of the batch are an explicit argument of the backbone's forward
+(``backbone(x, cameras)``, passed down by
+:class:`detector.model.faster_rcnn.ConditionedFasterRCNN`), never module state and never
+``targets``.
 """
 
 from __future__ import annotations
 
-import contextlib
 from collections import OrderedDict
 from pathlib import Path
-from typing import Iterator, Literal
+from typing import Literal
 
 import torch
 from torch import Tensor, nn
@@ -260,8 +260,9 @@ class ConditionedBackbone(nn.Module):
         repeat_input: repeat a 1-channel input this many times before the stem (the "fake
             3-channel copy", only when asked for with ``stem="replicate"``).
 
-    ``forward(x: B x C x H x W) -> OrderedDict[str, B x 256 x h x w]``; with an encoder it
-    must run inside ``with backbone.conditioned(cameras):`` (``cameras`` ``B x 4``, physical).
+    ``forward(x: B x C x H x W, cameras: B x 4 | None) -> OrderedDict[str, B x 256 x h x w]``;
+    with an encoder ``cameras`` (physical settings, one row per image) is required, without
+    one it is ignored.
     """
 
     def __init__(self, inner: nn.Module, encoder: CameraEncoder | None = None,
@@ -271,24 +272,13 @@ class ConditionedBackbone(nn.Module):
         self.out_channels = inner.out_channels
         self.register_module("encoder", encoder)
         self.repeat_input = int(repeat_input)
-        self._cameras: Tensor | None = None
 
-    @contextlib.contextmanager
-    def conditioned(self, cameras: Tensor | None) -> Iterator[None]:
-        """Condition the forwards run inside the block on ``cameras`` (``B x 4``)."""
-        self._cameras = cameras
-        try:
-            yield
-        finally:
-            self._cameras = None
-
-    def forward(self, x: Tensor) -> "OrderedDict[str, Tensor]":
+    def forward(self, x: Tensor, cameras: Tensor | None = None) -> "OrderedDict[str, Tensor]":
         if self.repeat_input > 1:
             x = x.expand(-1, self.repeat_input, -1, -1) if x.shape[1] == 1 else x
         feats = self.inner(x)
         if self.encoder is None:
             return feats
-        cameras = self._cameras
         if cameras is None:
             raise RuntimeError("this backbone is camera-conditioned: call the model as "
                                "model(images, cameras) so the settings reach it")

@@ -1,9 +1,11 @@
 """The detector: torchvision's Faster R-CNN with camera settings travelling beside the images.
 
-:class:`Detector` holds an unmodified ``torchvision.models.detection.FasterRCNN`` whose
-backbone is a :class:`~detector.model.backbone.ConditionedBackbone`. Its forward takes the
-camera settings of the batch as a second argument and opens the backbone's
-``conditioned(cameras)`` block around torchvision's forward; ``targets`` stay what
+:class:`Detector` holds a :class:`~detector.model.faster_rcnn.ConditionedFasterRCNN`
+(torchvision's ``FasterRCNN``, same modules and state dict) whose backbone is a
+:class:`~detector.model.backbone.ConditionedBackbone`. Its forward takes the camera settings
+of the batch as a second argument and passes them down as an argument
+(``frcnn(images, targets, cameras)`` -> ``backbone(x, cameras)``): no module state, so the
+model is re-entrant and wraps, traces and exports as a pure module. ``targets`` stay what
 torchvision expects (and are absent at inference).
 
 Inputs:
@@ -70,7 +72,7 @@ class Detector(nn.Module):
     """Faster R-CNN (``frcnn``) plus the bookkeeping that makes a checkpoint self-contained.
 
     Args:
-        frcnn: a torchvision ``FasterRCNN`` whose backbone is a ``ConditionedBackbone``.
+        frcnn: a ``ConditionedFasterRCNN`` whose backbone is a ``ConditionedBackbone``.
         config: the resolved :class:`~detector.model.ModelConfig` as a plain dict.
         camera_stats: the camera normalisation (also inside the encoder's buffers).
     """
@@ -117,8 +119,7 @@ class Detector(nn.Module):
         transform = self.config.get("input_transform", "linear")
         if transform != "linear":
             images = [apply_input_transform(im, transform) for im in images]
-        with self.frcnn.backbone.conditioned(cams if self.uses_camera else None):
-            return self.frcnn(list(images), targets)
+        return self.frcnn(list(images), targets, cams if self.uses_camera else None)
 
     def compute_losses(self, images: Sequence[Tensor], cameras: Tensor | None,
                        targets: list[dict[str, Tensor]]) -> dict[str, Tensor]:
