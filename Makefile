@@ -5,7 +5,7 @@ VENV    ?= .venv
 PYTHON  ?= python3
 PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.rawsight-installed
-EXTRAS  ?= dev,distributed
+EXTRAS  ?= dev,distributed,onnx
 DEMO    ?= datasets/demo
 
 .PHONY: setup llvm demo test bench clean help

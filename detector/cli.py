@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "detector.commands.train",
     "detector.commands.evaluate",
     "detector.commands.predict",
+    "detector.commands.export",
     "detector.commands.experiment",
 )
 
