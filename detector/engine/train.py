@@ -21,8 +21,16 @@ permutation (or, for weighted mixes, a weighted draw) from a ``torch.Generator``
 with ``(seed, e)``; augmentation draws from per-item numpy generators seeded with
 ``(seed, e, index)`` (:class:`detector.data.dataset.RawDetectionDataset`); torch's global
 RNG (used by torchvision's RPN/RoI samplers) is seeded once and saved in every checkpoint.
-A run killed at any point and resumed with ``resume=True`` restarts the unfinished epoch
-from ``last.pt`` and ends with bit-identical weights.
+The anchors and proposals entering the losses are drawn per image from a seed of
+``(seed, epoch, position in the epoch order)`` (:mod:`detector.model.sampling`), so they do
+not depend on the batch, the worker count or the number of processes. A run killed at any
+point and resumed with ``resume=True`` restarts the unfinished epoch from ``last.pt`` and
+ends with bit-identical weights.
+
+Under ``torchrun`` (one process per device) the same run is split across processes with
+DistributedDataParallel (:mod:`detector.engine.distributed`): same epoch order, same
+global ``batch``, rank 0 writing every file. ``amp`` trains under autocast
+(:mod:`detector.engine.train_step`).
 
 Boxes marked difficult (``iscrowd``; evaluation ignores them) are ignore regions in both
 samplers: anchors and proposals on them are neither positive nor negative
@@ -60,6 +68,18 @@ import numpy as np
 from ..errors import InputError
 from .anchor_fit import fit_anchors, training_box_samples  # noqa: F401
 from .camera_branch import camera_branch_stats, param_groups
+from .distributed import (
+    barrier,
+    broadcast,
+    context_from_env,
+    gathered_inference,
+    init_distributed,
+    plan_epoch,
+    reduce_mean,
+    shutdown,
+    wrap_model,
+)
+from .train_step import Stepper, prepare_model
 
 LOSS_KEYS = ("loss_classifier", "loss_box_reg", "loss_objectness", "loss_rpn_box_reg")
 METRIC_KEYS = ("map_50", "map_75", "map")
@@ -111,6 +131,7 @@ class TrainConfig:
     progress: bool = True
     init_checkpoint: str | None = None      # fine-tuning: start from this checkpoint's model
     samples_per_epoch: int | None = None    # weighted mixes: draws per epoch (None: the mix's size)
+    amp: bool = False                       # autocast: bf16 on the CPU, fp16 + GradScaler on CUDA
 
     def resolved(self, steps_per_epoch: int) -> "TrainConfig":
         """A copy with every ``None`` default made explicit and all values checked."""
@@ -215,6 +236,18 @@ def epoch_order(n: int, epoch: int, seed: int, weights=None) -> list[int]:
     if weights is None:
         return torch.randperm(n, generator=g).tolist()
     return torch.multinomial(weights, n, replacement=True, generator=g).tolist()
+
+
+def with_sampling_seed(target: dict, seed: int, epoch: int, position: int) -> dict:
+    """The target with the ``sampling_seed`` of its place in the epoch order
+    (:mod:`detector.model.sampling`)."""
+    import torch
+
+    from ..model.sampling import SEED_KEY, sampling_seed
+
+    out = dict(target)
+    out[SEED_KEY] = torch.tensor(sampling_seed(seed, epoch, position), dtype=torch.int64)
+    return out
 
 
 def as_ordinary_boxes(target: dict) -> dict:
@@ -330,9 +363,10 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
     from ..data.dataset import collate
     from ..device import resolve_device
     from ..model import build_model
-    from .evaluate import evaluate_model
+    from .evaluate import evaluate_detections
 
     hooks = hooks or Hooks()
+    ctx = context_from_env()
     out = Path(cfg.out)
     last_path, best_path = out / "last.pt", out / "best.pt"
     ckpt = None
@@ -370,6 +404,14 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
     steps_per_epoch = math.ceil(draws / cfg.batch)
     cfg = cfg.resolved(steps_per_epoch)
     device = resolve_device(cfg.device)
+    if ctx.enabled:
+        if cfg.batch < ctx.world_size:
+            raise InputError(f"--batch {cfg.batch} is the global batch: it must be at least the "
+                             f"number of processes ({ctx.world_size})")
+        if device.type == "cuda":
+            device = torch.device("cuda", ctx.local_rank)
+            torch.cuda.set_device(device)
+        init_distributed(ctx, device)
 
     # -- model, optimiser, schedule ------------------------------------------------------
     torch.manual_seed(cfg.seed)
@@ -390,7 +432,7 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
         if kw.get("anchor_sizes") is None:
             anchor_record = fit_anchors(cfg, train_ds, kw)
             kw["anchor_sizes"] = anchor_record["sizes"]
-            if cfg.progress:
+            if cfg.progress and ctx.is_main:
                 print(f"anchors fitted to {anchor_record['boxes']} training boxes: sizes "
                       f"{[v[0] for v in anchor_record['sizes']]} px, coverage (best anchor "
                       f"IoU >= 0.5) {anchor_record['coverage']:.1%} (default sizes "
@@ -398,7 +440,7 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
         torch.manual_seed(cfg.seed)
         model = build_model(cfg.model, camera_stats=stats,
                             backbone_weights=cfg.backbone_weights, **kw)
-    model.to(device)
+    prepare_model(model, device, cfg.amp)
     params = [p for p in model.parameters() if p.requires_grad]
     optimizer = torch.optim.SGD(param_groups(model, cfg), lr=cfg.lr, momentum=cfg.momentum,
                                 weight_decay=cfg.weight_decay)
@@ -407,6 +449,8 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
                     warmup_factor=cfg.warmup_factor)
     scheduler = torch.optim.lr_scheduler.LambdaLR(
         optimizer, lambda it: lr_factor(it, **sched_kw))
+    stepper = Stepper(wrap_model(model, ctx, device), optimizer, scheduler, params,
+                      device=device, amp=cfg.amp, grad_clip=cfg.grad_clip)
     history: list[dict] = []
     best: dict | None = None
     start_epoch, iteration = 0, 0
@@ -414,22 +458,26 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
         optimizer.load_state_dict(ckpt["optimizer"])
         scheduler.load_state_dict(ckpt["scheduler"])
         restore_rng(ckpt["rng"])
+        stepper.load_state_dict(ckpt)
         history, best = list(ckpt.get("history") or []), ckpt.get("best")
         start_epoch, iteration = int(ckpt["epoch"]), int(ckpt["iteration"])
     else:
         torch.manual_seed(cfg.seed)
 
-    # -- run folder ----------------------------------------------------------------------
-    out.mkdir(parents=True, exist_ok=True)
+    # -- run folder (rank 0 writes every file) --------------------------------------------
     train_cfg = cfg.to_dict()
-    _atomic_text(out / "config.yaml", _dump_yaml({"train": train_cfg,
-                                                  "model": dict(model.config)}))
-    write_json(out / "camera_stats.json", model.camera_stats.to_dict()
-               if model.camera_stats is not None else None)
-    write_json(out / "data_mix.json", mix)
-    if anchor_record is not None:
-        write_json(out / "anchors.json", anchor_record)
-    writer = _tensorboard(out / "tb", purge_step=iteration)
+    writer = None
+    if ctx.is_main:
+        out.mkdir(parents=True, exist_ok=True)
+        _atomic_text(out / "config.yaml", _dump_yaml({"train": train_cfg,
+                                                      "model": dict(model.config)}))
+        write_json(out / "camera_stats.json", model.camera_stats.to_dict()
+                   if model.camera_stats is not None else None)
+        write_json(out / "data_mix.json", mix)
+        if anchor_record is not None:
+            write_json(out / "anchors.json", anchor_record)
+        writer = _tensorboard(out / "tb", purge_step=iteration)
+    progress = cfg.progress and ctx.is_main
     last_good = start_epoch if ckpt is not None else None
 
     from tqdm import tqdm
@@ -441,25 +489,31 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
                 train_ds.set_epoch(epoch)
             order = epoch_order(draws if weights is not None else len(train_ds), epoch,
                                 cfg.seed, weights)
+            plan = plan_epoch(order, cfg.batch, ctx)
             loader = torch.utils.data.DataLoader(
-                train_ds, batch_size=cfg.batch, sampler=order, num_workers=cfg.workers,
-                collate_fn=collate, drop_last=False,
+                train_ds, batch_sampler=[s["indices"] for s in plan], num_workers=cfg.workers,
+                collate_fn=collate,
                 generator=torch.Generator().manual_seed(int(cfg.seed) * 7919 + epoch))
             model.train()
             sums = {k: 0.0 for k in LOSS_KEYS}
             sums["loss"] = 0.0
             steps = 0
-            bar = tqdm(loader, desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=not cfg.progress,
+            bar = tqdm(loader, desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=not progress,
                        leave=False, dynamic_ncols=True)
             for step, (images, targets, cameras) in enumerate(bar):
                 images = [im.to(device) for im in images]
                 if cfg.train_difficult:
                     targets = [as_ordinary_boxes(t) for t in targets]
-                targets = [{k: v.to(device) for k, v in t.items()} for t in targets]
-                losses = model.compute_losses(images, cameras.to(device), targets)
+                targets = [with_sampling_seed({k: v.to(device) for k, v in t.items()},
+                                              cfg.seed, epoch, pos)
+                           for t, pos in zip(targets, plan[step]["positions"])]
+                losses = stepper.forward(images, cameras.to(device), targets)
                 loss = sum(losses.values())
                 values = {k: float(v.detach()) for k, v in losses.items()}
-                if not math.isfinite(float(loss.detach())):
+                values["loss"] = float(loss.detach())
+                values = reduce_mean(values, plan[step]["weight"], ctx)
+                loss_value = values.pop("loss")
+                if not math.isfinite(loss_value):
                     bad = ", ".join(f"{k}={v:g}" for k, v in values.items())
                     ids = [int(t["image_id"]) for t in targets]
                     kept = (f"the last good checkpoint is {last_path} (after epoch {last_good})"
@@ -468,28 +522,24 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
                         f"training stopped: non-finite loss ({bad}) at epoch {epoch + 1}, "
                         f"step {step + 1} (image_ids {ids}); {kept}; try a lower --lr or "
                         "check those images")
-                optimizer.zero_grad(set_to_none=True)
-                loss.backward()
+                stepper.backward(loss * plan[step]["weight"] if ctx.enabled else loss)
                 branch = camera_branch_stats(model, cameras.to(device))
-                if cfg.grad_clip:
-                    torch.nn.utils.clip_grad_norm_(params, cfg.grad_clip)
-                optimizer.step()
-                scheduler.step()
+                stepper.step()
                 iteration += 1
                 steps += 1
                 for k in LOSS_KEYS:
                     sums[k] += values.get(k, 0.0)
                 for k, v in branch.items():
                     sums[k] = sums.get(k, 0.0) + v
-                sums["loss"] += float(loss.detach())
+                sums["loss"] += loss_value
                 if writer is not None:
-                    writer.add_scalar("train/loss", float(loss.detach()), iteration)
+                    writer.add_scalar("train/loss", loss_value, iteration)
                     for k, v in values.items():
                         writer.add_scalar(f"train/{k}", v, iteration)
                     writer.add_scalar("train/lr", optimizer.param_groups[0]["lr"], iteration)
                     for k, v in branch.items():
                         writer.add_scalar(f"camera/{k}", v, iteration)
-                bar.set_postfix(loss=f"{float(loss.detach()):.3f}",
+                bar.set_postfix(loss=f"{loss_value:.3f}",
                                 lr=f"{optimizer.param_groups[0]['lr']:.2e}")
                 hooks.on_step(epoch, step, values)
             record: dict[str, Any] = {"epoch": epoch + 1, "iterations": iteration,
@@ -499,11 +549,15 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
             if val_ds is not None and ((epoch + 1) % cfg.val_every == 0
                                        or epoch + 1 == cfg.epochs):
                 t_val = time.time()
-                m = evaluate_model(model, val_ds, device=device, batch_size=cfg.batch,
-                                   workers=cfg.workers)
-                for k in METRIC_KEYS:
-                    record[f"val_{k}"] = m["overall"][k]
-                record["val_seconds"] = round(time.time() - t_val, 3)
+                found = gathered_inference(model, val_ds, ctx, device=device,
+                                           batch_size=cfg.batch, workers=cfg.workers)
+                if found is not None:  # rank 0
+                    gts, dets, cams = found
+                    m = evaluate_detections(gts, dets, cameras=cams)
+                    for k in METRIC_KEYS:
+                        record[f"val_{k}"] = m["overall"][k]
+                    record["val_seconds"] = round(time.time() - t_val, 3)
+                record = broadcast(record, ctx)
             record["seconds"] = round(time.time() - t0, 3)
             history.append(record)
             improved = _better(record, best, cfg.best_metric, val_ds is not None)
@@ -511,18 +565,20 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
                 best = dict(record)
             ckpt_state = dict(train_config=train_cfg, history=history, best=best,
                               epoch=epoch + 1, iteration=iteration)
-            if improved:
+            if improved and ctx.is_main:
                 save_checkpoint(best_path, model, **ckpt_state)
-            save_checkpoint(last_path, model, optimizer=optimizer, scheduler=scheduler,
-                            rng=rng_state(), **ckpt_state)
+            if ctx.is_main:
+                save_checkpoint(last_path, model, optimizer=optimizer, scheduler=scheduler,
+                                rng=rng_state(), extra=stepper.state_dict(), **ckpt_state)
+                _write_csv(out / "metrics.csv", history)
+            barrier(ctx)
             last_good = epoch + 1
-            _write_csv(out / "metrics.csv", history)
             if writer is not None:
                 for k, v in record.items():
                     if k not in ("epoch", "iterations") and v is not None:
                         writer.add_scalar(f"epoch/{k}", v, epoch + 1)
                 writer.flush()
-            if cfg.progress:
+            if progress:
                 val = "".join(f" val {k} {record[f'val_{k}']:.3f}" for k in METRIC_KEYS
                               if record.get(f"val_{k}") is not None)
                 tqdm.write(f"epoch {epoch + 1}/{cfg.epochs}: loss {record['loss']:.4f}{val} "
@@ -532,6 +588,7 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
     finally:
         if writer is not None:
             writer.close()
+        shutdown(ctx)
     return TrainResult(out=out, epochs_done=len(history), iterations=iteration, history=history,
                        best=best, last_checkpoint=last_path,
                        best_checkpoint=best_path if best_path.exists() else None)

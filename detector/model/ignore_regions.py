@@ -14,7 +14,8 @@ target's ``iscrowd`` (1 = difficult), and:
 
 Real (non-difficult) boxes are matched exactly as torchvision does; with no difficult box in
 a batch both classes compute what torchvision's ``RegionProposalNetwork`` and ``RoIHeads``
-compute. Targets without ``iscrowd`` are all real.
+compute. Targets without ``iscrowd`` are all real. Targets with a ``sampling_seed`` get
+their anchors and proposals drawn per image from that seed (:mod:`.sampling`).
 
 Box format: ``[x1, y1, x2, y2]`` in input pixels (torchvision's).
 """
@@ -26,6 +27,8 @@ from torch import Tensor
 from torchvision.models.detection.roi_heads import RoIHeads
 from torchvision.models.detection.rpn import RegionProposalNetwork
 from torchvision.ops import box_iou
+
+from .sampling import BOX_STAGE, RPN_STAGE, preselect_batch
 
 
 def split_targets(targets: list[dict[str, Tensor]]) -> tuple[list[dict[str, Tensor]], list[Tensor]]:
@@ -76,6 +79,7 @@ class IgnoreAwareRPN(RegionProposalNetwork):
         for lab, anc, ign in zip(labels, anchors, ignored):
             if ign.numel():
                 lab[(lab == 0) & ignore_mask(anc, ign, threshold)] = -1.0
+        labels = preselect_batch(labels, targets, RPN_STAGE, self.fg_bg_sampler)
         return labels, matched
 
 
@@ -96,6 +100,7 @@ class IgnoreAwareRoIHeads(RoIHeads):
         for lab, props, ign in zip(labels, proposals, ignored):
             if ign.numel():
                 lab[(lab == 0) & ignore_mask(props, ign, threshold)] = -1
+        labels = preselect_batch(labels, targets, BOX_STAGE, self.fg_bg_sampler)
         sampled = self.subsample(labels)
         matched_gt_boxes = []
         for i, inds in enumerate(sampled):
