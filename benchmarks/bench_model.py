@@ -16,6 +16,10 @@
    backward of its backbone + FPN alone on the same batch, interleaved, for FPN widths 256
    (torchvision's) and 128 (cpu-small's), with torch.profiler's top operators of one step.
    Target: a full step <= 2x backbone + FPN.
+5. Mixed precision (``--only amp``): training step and inference of the ``cpu-small`` raw-cam
+   model (packed 4 x 100 x 150, batch 4) in float32, under ``--amp`` (autocast bfloat16 on
+   the CPU, float16 + GradScaler on CUDA) and under ``--amp`` with channels_last,
+   interleaved; the speed ratios amp / float32.
 3. Peak memory of training (peak RSS of a child process running the training steps on the
    CPU; ``torch.cuda.max_memory_allocated`` on CUDA).
 
@@ -296,7 +300,8 @@ def main(argv=None) -> int:
     ap.add_argument("--device", default="auto")
     ap.add_argument("--raw", default=None, help="full-size raw file (default: a synthetic "
                                                 "4012 x 6034 DNG)")
-    ap.add_argument("--only", choices=("overhead", "latency", "memory", "step-cost"),
+    ap.add_argument("--threads", type=int, default=None, help="torch CPU threads")
+    ap.add_argument("--only", choices=("overhead", "latency", "memory", "step-cost", "amp"),
                     default=None,
                     help="run one part only")
     args = ap.parse_args(argv)
@@ -306,10 +311,15 @@ def main(argv=None) -> int:
     from detector.device import resolve_device
 
     device = resolve_device(args.device)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    import os
+
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     print(f"device {device} ({torch.get_num_threads()} threads), backbone {args.backbone}, "
           f"{args.repeats} repeats, torch {torch.__version__}")
 
-    parts = {args.only} if args.only else {"overhead", "latency", "memory", "step-cost"}
+    parts = {args.only} if args.only else {"overhead", "latency", "memory", "step-cost", "amp"}
     if "overhead" in parts:
         _overhead(args, device)
     if "latency" in parts:
@@ -318,7 +328,70 @@ def main(argv=None) -> int:
         _memory(args, device)
     if "step-cost" in parts:
         _step_cost(args, device)
+    if "amp" in parts:
+        _amp(args, device)
     return 0
+
+
+def bench_amp(repeats: int, device) -> dict:
+    """Seconds per training step and per inference batch: float32, amp, amp + channels_last."""
+    import torch
+
+    from detector.engine.train_step import Stepper, autocast_dtype
+    from detector.experiment.presets import get_preset
+
+    opts = dict(get_preset("cpu-small").recipe["model_options"],
+                anchor_sizes=[[6], [12], [24], [48], [96]])
+    images, targets, cameras = _packed_batch(device)
+    runs = {}
+    for name, amp, cl in (("float32", False, False), ("amp", True, False),
+                          ("amp+channels_last", True, True)):
+        model = _build("raw-cam", "resnet18", device, representation="packed", **opts)
+        if cl:
+            model.to(memory_format=torch.channels_last)
+        params = [p for p in model.parameters() if p.requires_grad]
+        opt = torch.optim.SGD(params, lr=0.0)
+        sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda it: 1.0)
+        runs[name] = (model, Stepper(model, opt, sched, params, device=device, amp=amp,
+                                     grad_clip=None), amp)
+    times = {k: {"train": [], "infer": []} for k in runs}
+
+    def once(name):
+        model, stepper, amp = runs[name]
+        model.train()
+        _sync(device)
+        t0 = time.perf_counter()
+        stepper.backward(sum(stepper.forward(images, cameras, targets).values()))
+        stepper.step()
+        _sync(device)
+        t1 = time.perf_counter()
+        with torch.autocast(device.type, dtype=autocast_dtype(device), enabled=amp):
+            model.detect(images, cameras)
+        _sync(device)
+        return t1 - t0, time.perf_counter() - t1
+
+    for name in runs:
+        once(name)  # warm-up
+    for _ in range(repeats):
+        for name in runs:
+            tr, inf = once(name)
+            times[name]["train"].append(tr)
+            times[name]["infer"].append(inf)
+    return times
+
+
+def _amp(args, device) -> None:
+    from detector.engine.train_step import autocast_dtype
+
+    print(f"\n== 5. mixed precision ({autocast_dtype(device)} autocast on {device.type}): "
+          f"cpu-small raw-cam, packed 4 x 100 x 150, batch {BATCH} (median of {args.repeats}, "
+          "interleaved)")
+    t = bench_amp(args.repeats, device)
+    base = {ph: _med(t["float32"][ph]) for ph in ("train", "infer")}
+    for name, v in t.items():
+        tr, inf = _med(v["train"]), _med(v["infer"])
+        print(f"{name:18s} train step {tr:.3f} s ({base['train'] / tr:.2f}x float32's speed), "
+              f"inference {inf:.3f} s ({base['infer'] / inf:.2f}x)")
 
 
 def _packed_batch(device):

@@ -142,9 +142,10 @@ def main(argv=None) -> int:
           + f"  = {raw_total:.3f} s")
     print("RGB path (onnxruntime): " + ", ".join(f"{k} {med(v):.3f} s" for k, v in t["rgb"].items())
           + f"  = {rgb_total:.3f} s")
+    pre_rgb = med(t["rgb"]["decode+isp"]) + med(t["rgb"]["resize"])
     print(f"RGB / raw latency ratio {rgb_total / raw_total:.2f} (detect alone "
           f"{med(t['rgb']['detect']) / med(t['raw']['detect']):.2f}; pre-processing "
-          f"{(med(t['rgb']['decode+isp']) + med(t['rgb']['resize'])) / med(t['raw']['decode+downsample']):.1f}x)")
+          f"{pre_rgb / med(t['raw']['decode+downsample']):.1f}x)")
     return 0
 
 

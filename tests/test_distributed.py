@@ -36,7 +36,8 @@ def _args(data, out, epochs):
     # 8 RoIs per image, which every 64 x 64 frame fills (the loss means then split exactly)
     return ["train", "--data", str(data), "--val", str(data), "--model", "raw-cam",
             "--backbone", "resnet18", "--epochs", str(epochs), "--batch", "3", "--lr", "0.005",
-            "--warmup-iters", "2", "--lr-steps", "10", "--box-batch-size", "8", "--box-head-width", "64",
+            "--warmup-iters", "2", "--lr-steps", "10", "--box-batch-size", "8",
+            "--box-head-width", "64",
             "--rpn-batch-size", "32", "--seed", "7", "--out", str(out), "--quiet",
             "--device", "cpu", "--threads", "1"]
 
@@ -101,3 +102,28 @@ def test_two_processes_reach_the_weights_of_one_and_resume(tiny_data, tmp_path, 
     # rank 0 alone writes: one TensorBoard file per launch, no stray temporary files
     assert len(list((dist_run / "tb").glob("events.out.tfevents.*"))) == 2
     assert not list(dist_run.glob(".*.tmp"))
+
+
+def test_a_global_batch_loss_is_the_weighted_mean_of_its_shares(tiny_data):
+    """The property DDP equivalence rests on: with per-image seeded sampling, a global
+    batch's losses equal the share-weighted mean of its shares' losses."""
+    from detector.data.dataset import collate
+    from detector.data.spec import build_dataset
+    from detector.model import build_model
+    from detector.model.sampling import with_sampling_seed
+
+    ds, _, _ = build_dataset([str(tiny_data)], "mosaic")
+    torch.manual_seed(0)
+    model = build_model("raw-cam", backbone="resnet18", box_batch_size_per_image=8,
+                        box_head_width=64, rpn_batch_size_per_image=32).train()
+
+    def losses(positions):
+        images, targets, cameras = collate([ds[p] for p in positions])
+        targets = [with_sampling_seed(t, 7, 0, p) for t, p in zip(targets, positions)]
+        torch.manual_seed(len(positions))  # torch's global RNG must not matter any more
+        with torch.no_grad():
+            return {k: float(v) for k, v in model.compute_losses(images, cameras, targets).items()}
+
+    whole, one, two = losses([0, 1, 2]), losses([0]), losses([1, 2])
+    for k in whole:
+        assert whole[k] == pytest.approx(one[k] / 3 + two[k] * 2 / 3, rel=1e-6, abs=1e-8), k

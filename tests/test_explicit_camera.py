@@ -11,8 +11,29 @@ import torch
 from torch import nn
 from torchvision.models.detection import FasterRCNN
 
+from detector.data.camera import CameraStats
+from detector.model import build_model
 from detector.model.backbone import ConditionedBackbone, channel_gate
-from test_model import CAMERAS, _batch, _build
+
+SMALL = dict(box_batch_size_per_image=32, box_head_width=128, rpn_batch_size_per_image=64,
+             rpn_pre_nms_top_n_train=256, rpn_post_nms_top_n_train=128,
+             rpn_pre_nms_top_n_test=200, rpn_post_nms_top_n_test=100)
+CAMERAS = torch.tensor([[100.0, 1 / 1000, 2.8, 18.0], [3200.0, 1 / 15, 11.0, 55.0]])
+
+
+def build(kind, **kw):
+    torch.manual_seed(0)
+    stats = CameraStats.fit(CAMERAS.double().numpy()) if kind == "raw-cam" else None
+    return build_model(kind, backbone="resnet18", camera_stats=stats, **SMALL, **kw)
+
+
+def batch(channels: int):
+    g = torch.Generator().manual_seed(0)
+    images = [torch.rand(channels, h, w, generator=g) for h, w in ((64, 96), (80, 64))]
+    targets = [{"boxes": torch.tensor([[8.0, 10.0, 40.0, 30.0], [50.0, 20.0, 60.0, 50.0]]),
+                "labels": torch.tensor([1, 2])},
+               {"boxes": torch.zeros((0, 4)), "labels": torch.zeros((0,), dtype=torch.int64)}]
+    return images, targets
 
 
 class StatefulReferenceBackbone(nn.Module):
@@ -57,13 +78,13 @@ def reference_forward(model, images, targets=None, cameras=None):
     ("raw-cam", {"representation": "packed", "gate": "film", "attention": False}),
 ])
 def test_explicit_camera_path_is_bit_identical_to_the_stateful_one(kind, kw):
-    model = _build(kind, **kw)
+    model = build(kind, **kw)
     if model.uses_camera:  # a trained-looking gate, so the camera really changes the features
         torch.manual_seed(1)
         for p in model.frcnn.backbone.encoder.parameters():
             p.data.add_(0.3 * torch.randn_like(p))
     channels = model.in_channels
-    images, targets = _batch(channels)
+    images, targets = batch(channels)
     model.eval()
     model.frcnn.roi_heads.score_thresh = 0.0  # many detections: a strong comparison
     with torch.no_grad():
@@ -92,7 +113,7 @@ def test_explicit_camera_path_is_bit_identical_to_the_stateful_one(kind, kw):
 
 
 def test_backbone_keeps_no_camera_state_and_is_reentrant():
-    model = _build("raw-cam")
+    model = build("raw-cam")
     with torch.no_grad():
         for p in model.frcnn.backbone.encoder.parameters():
             p.add_(0.3 * torch.randn_like(p))

@@ -143,6 +143,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--threads", type=_positive_int, default=None,
                    help="torch CPU threads (default: torch's, one per core); use 1 when other "
                         "jobs share the CPU")
+    p.add_argument("--amp", action="store_const", const=True, default=None,
+                   help="mixed precision: autocast to bfloat16 on the CPU, float16 with a "
+                        "gradient scaler (and channels_last) on CUDA")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     add_device_argument(p)
     p.set_defaults(func=run, device=None)
@@ -168,7 +171,7 @@ def config_from_args(args: argparse.Namespace):
                  "backbone_weights", "gate", "attention", "augment", "train_difficult",
                  "camera_lr_factor",
                  "fill_policy", "seed",
-                 "workers", "device", "val_every"):
+                 "workers", "device", "val_every", "amp"):
         v = getattr(args, name, None)
         if v is not None:
             kw[name] = v

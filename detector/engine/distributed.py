@@ -72,14 +72,24 @@ def context_from_env(environ=None) -> DistContext:
     return DistContext(rank=rank, world_size=world, local_rank=local)
 
 
-def init_distributed(ctx: DistContext, device) -> None:
-    """Join the process group (NCCL on CUDA, gloo on the CPU) once per process."""
+def init_distributed(ctx: DistContext, device, batch: int):
+    """Join the process group (NCCL on CUDA, gloo on the CPU) once per process; returns the
+    rank's device (``cuda:LOCAL_RANK`` on CUDA). ``batch`` is the global batch."""
+    import torch
     import torch.distributed as dist
 
-    if not ctx.enabled or dist.is_initialized():
-        return
-    backend = "nccl" if device.type == "cuda" else "gloo"
-    dist.init_process_group(backend=backend, rank=ctx.rank, world_size=ctx.world_size)
+    if not ctx.enabled:
+        return device
+    if batch < ctx.world_size:
+        raise InputError(f"--batch {batch} is the global batch: it must be at least the "
+                         f"number of processes ({ctx.world_size})")
+    if device.type == "cuda":
+        device = torch.device("cuda", ctx.local_rank)
+        torch.cuda.set_device(device)
+    if not dist.is_initialized():
+        backend = "nccl" if device.type == "cuda" else "gloo"
+        dist.init_process_group(backend=backend, rank=ctx.rank, world_size=ctx.world_size)
+    return device
 
 
 def plan_epoch(order: Sequence[int], batch: int, ctx: DistContext) -> list[dict[str, Any]]:

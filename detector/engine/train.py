@@ -21,16 +21,11 @@ permutation (or, for weighted mixes, a weighted draw) from a ``torch.Generator``
 with ``(seed, e)``; augmentation draws from per-item numpy generators seeded with
 ``(seed, e, index)`` (:class:`detector.data.dataset.RawDetectionDataset`); torch's global
 RNG (used by torchvision's RPN/RoI samplers) is seeded once and saved in every checkpoint.
-The anchors and proposals entering the losses are drawn per image from a seed of
-``(seed, epoch, position in the epoch order)`` (:mod:`detector.model.sampling`), so they do
-not depend on the batch, the worker count or the number of processes. A run killed at any
-point and resumed with ``resume=True`` restarts the unfinished epoch from ``last.pt`` and
-ends with bit-identical weights.
-
-Under ``torchrun`` (one process per device) the same run is split across processes with
-DistributedDataParallel (:mod:`detector.engine.distributed`): same epoch order, same
-global ``batch``, rank 0 writing every file. ``amp`` trains under autocast
-(:mod:`detector.engine.train_step`).
+The loss samplers draw per image from a seed of ``(seed, epoch, position)``
+(:mod:`detector.model.sampling`). A run killed at any point and resumed with ``resume=True``
+restarts the unfinished epoch from ``last.pt`` and ends with bit-identical weights. Under
+``torchrun`` the run is split across processes (:mod:`detector.engine.distributed`);
+``amp`` trains under autocast (:mod:`detector.engine.train_step`).
 
 Boxes marked difficult (``iscrowd``; evaluation ignores them) are ignore regions in both
 samplers: anchors and proposals on them are neither positive nor negative
@@ -66,6 +61,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import InputError
+from ..model.sampling import with_sampling_seed
 from .anchor_fit import fit_anchors, training_box_samples  # noqa: F401
 from .camera_branch import camera_branch_stats, param_groups
 from .distributed import (
@@ -238,18 +234,6 @@ def epoch_order(n: int, epoch: int, seed: int, weights=None) -> list[int]:
     return torch.multinomial(weights, n, replacement=True, generator=g).tolist()
 
 
-def with_sampling_seed(target: dict, seed: int, epoch: int, position: int) -> dict:
-    """The target with the ``sampling_seed`` of its place in the epoch order
-    (:mod:`detector.model.sampling`)."""
-    import torch
-
-    from ..model.sampling import SEED_KEY, sampling_seed
-
-    out = dict(target)
-    out[SEED_KEY] = torch.tensor(sampling_seed(seed, epoch, position), dtype=torch.int64)
-    return out
-
-
 def as_ordinary_boxes(target: dict) -> dict:
     """The target with its difficult (``iscrowd``) boxes made ordinary training boxes."""
     out = dict(target)
@@ -404,14 +388,7 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
     steps_per_epoch = math.ceil(draws / cfg.batch)
     cfg = cfg.resolved(steps_per_epoch)
     device = resolve_device(cfg.device)
-    if ctx.enabled:
-        if cfg.batch < ctx.world_size:
-            raise InputError(f"--batch {cfg.batch} is the global batch: it must be at least the "
-                             f"number of processes ({ctx.world_size})")
-        if device.type == "cuda":
-            device = torch.device("cuda", ctx.local_rank)
-            torch.cuda.set_device(device)
-        init_distributed(ctx, device)
+    device = init_distributed(ctx, device, cfg.batch)
 
     # -- model, optimiser, schedule ------------------------------------------------------
     torch.manual_seed(cfg.seed)

@@ -285,11 +285,10 @@ class ConditionedBackbone(nn.Module):
         if cameras.shape[0] != x.shape[0]:
             raise ValueError(f"{x.shape[0]} images but {cameras.shape[0]} camera settings")
         scale, shift = self.encoder(cameras.to(device=x.device))
-        scale = scale.to(x.dtype)
-        shift = None if shift is None else shift.to(x.dtype)
         out: OrderedDict[str, Tensor] = OrderedDict()
-        for k, f in feats.items():
-            out[k] = channel_gate(f, scale, shift)
+        for k, f in feats.items():  # the features' dtype: bfloat16/float16 under autocast
+            out[k] = channel_gate(f, scale.to(f.dtype),
+                                  None if shift is None else shift.to(f.dtype))
         return out
 
 

@@ -37,6 +37,13 @@ def sampling_seed(seed: int, epoch: int, position: int) -> int:
     return ((int(seed) * 1_000_003 + int(epoch)) * 10_000_019 + int(position)) % (2 ** 62)
 
 
+def with_sampling_seed(target: dict, seed: int, epoch: int, position: int) -> dict:
+    """A copy of ``target`` with the ``sampling_seed`` of its place in the epoch order."""
+    out = dict(target)
+    out[SEED_KEY] = torch.tensor(sampling_seed(seed, epoch, position), dtype=torch.int64)
+    return out
+
+
 def preselect(labels: Tensor, seed: int, batch_size: int, positive_fraction: float) -> Tensor:
     """``labels`` (1-d: >= 1 positive, 0 negative, -1 ignored) with all but a seeded sample of
     ``batch_size`` candidates (at most ``positive_fraction`` of them positive) set to -1."""
@@ -68,4 +75,5 @@ def preselect_batch(labels: list[Tensor], targets: list[dict[str, Tensor]], stag
     return out
 
 
-__all__ = ["SEED_KEY", "sampling_seed", "preselect", "preselect_batch", "RPN_STAGE", "BOX_STAGE"]
+__all__ = ["SEED_KEY", "sampling_seed", "with_sampling_seed", "preselect", "preselect_batch",
+           "RPN_STAGE", "BOX_STAGE"]
