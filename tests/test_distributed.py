@@ -127,3 +127,13 @@ def test_a_global_batch_loss_is_the_weighted_mean_of_its_shares(tiny_data):
     whole, one, two = losses([0, 1, 2]), losses([0]), losses([1, 2])
     for k in whole:
         assert whole[k] == pytest.approx(one[k] / 3 + two[k] * 2 / 3, rel=1e-6, abs=1e-8), k
+
+
+def test_experiment_under_torchrun_is_a_clear_error(monkeypatch):
+    from detector.errors import InputError
+    from detector.experiment.runner import Runtime, execute
+
+    monkeypatch.setenv("WORLD_SIZE", "2")
+    monkeypatch.setenv("RANK", "0")
+    with pytest.raises(InputError, match="does not run under torchrun"):
+        execute([], Runtime(), title="table1")

@@ -467,6 +467,12 @@ def execute(plans: Sequence[RunPlan], runtime: Runtime, *, title: str) -> list[R
     (its lock is held) is passed over and looked at again at the end, so two processes
     started on one experiment share its runs; the one that finishes last has them all.
     """
+    from ..engine.distributed import context_from_env
+
+    if context_from_env().enabled:  # the per-run locks would send the ranks to different runs
+        raise InputError("detector experiment does not run under torchrun yet; train each run "
+                         "with 'torchrun ... -m detector train', or start two experiment "
+                         "processes on one folder to share its runs")
     outcomes: dict[str, RunOutcome] = {}
     busy: list[tuple[RunPlan, str]] = []
     n = len(plans)
