@@ -381,8 +381,10 @@ def bench_amp(repeats: int, device) -> dict:
 
 
 def _amp(args, device) -> None:
-    from detector.engine.train_step import autocast_dtype
+    from detector.engine.train_step import autocast_dtype, cpu_has_native_bf16
 
+    if device.type == "cpu":
+        print(f"\nCPU with native bfloat16 (AVX512-BF16 or AMX): {cpu_has_native_bf16()}")
     print(f"\n== 5. mixed precision ({autocast_dtype(device)} autocast on {device.type}): "
           f"cpu-small raw-cam, packed 4 x 100 x 150, batch {BATCH} (median of {args.repeats}, "
           "interleaved)")

@@ -75,7 +75,7 @@ from .distributed import (
     shutdown,
     wrap_model,
 )
-from .train_step import Stepper, prepare_model
+from .train_step import Stepper, cpu_has_native_bf16, prepare_model
 
 LOSS_KEYS = ("loss_classifier", "loss_box_reg", "loss_objectness", "loss_rpn_box_reg")
 METRIC_KEYS = ("map_50", "map_75", "map")
@@ -455,6 +455,9 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
             write_json(out / "anchors.json", anchor_record)
         writer = _tensorboard(out / "tb", purge_step=iteration)
     progress = cfg.progress and ctx.is_main
+    if progress and cfg.amp and device.type == "cpu" and cpu_has_native_bf16() is False:
+        print("note: --amp on a CPU without native bfloat16 (AVX512-BF16 or AMX) is emulated "
+              "and much slower than float32 here", flush=True)
     last_good = start_epoch if ckpt is not None else None
 
     from tqdm import tqdm

@@ -15,6 +15,19 @@ from typing import Any
 import torch
 
 
+def cpu_has_native_bf16() -> bool | None:
+    """Whether the CPU computes bfloat16 natively (AVX512-BF16 or AMX; Linux's
+    ``/proc/cpuinfo``), ``None`` when unknown. Without it oneDNN emulates bfloat16 and
+    ``--amp`` on the CPU is much slower than float32 (16x on a 2-core AMD EPYC, AVX2 only:
+    ``benchmarks/bench_model.py --only amp``)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            flags = f.read()
+    except OSError:
+        return None
+    return any(flag in flags for flag in ("avx512_bf16", "amx_bf16"))
+
+
 def autocast_dtype(device) -> torch.dtype:
     """bfloat16 on the CPU, float16 on CUDA."""
     return torch.float16 if device.type == "cuda" else torch.bfloat16
@@ -69,4 +82,4 @@ class Stepper:
             self.scaler.load_state_dict(ckpt["scaler"])
 
 
-__all__ = ["Stepper", "autocast_dtype", "prepare_model"]
+__all__ = ["Stepper", "autocast_dtype", "prepare_model", "cpu_has_native_bf16"]
