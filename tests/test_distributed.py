@@ -76,7 +76,8 @@ def test_two_processes_reach_the_weights_of_one_and_resume(tiny_data, tmp_path, 
     assert main(_args(tiny_data, single, 2)) == 0, capsys.readouterr().err
     first = _torchrun(_args(tiny_data, dist_run, 1))
     assert first.returncode == 0, first.stderr[-3000:]
-    assert load_checkpoint(dist_run / "last.pt")["epoch"] == 1
+    after_one = load_checkpoint(dist_run / "last.pt")
+    assert after_one["epoch"] == 1
     resumed = _torchrun(_args(tiny_data, dist_run, 2) + ["--resume"])
     assert resumed.returncode == 0, resumed.stderr[-3000:]
     a = load_checkpoint(single / "last.pt")
@@ -84,14 +85,13 @@ def test_two_processes_reach_the_weights_of_one_and_resume(tiny_data, tmp_path, 
     assert a["iteration"] == b["iteration"] == 6  # 3 global batches per epoch, 2 epochs
     sa, sb = a["state_dict"], b["state_dict"]
     assert sa.keys() == sb.keys()
-    moved = max(float((sa[k].double() - v.double()).abs().max())
-                for k, v in load_checkpoint(single / "best.pt")["state_dict"].items()
-                if v.is_floating_point()) if (single / "best.pt").exists() else None
     diff = _max_diff(sa, sb)
-    print(f"max |single - 2 processes| over all weights after 6 steps: {diff:.3g}")
+    moved = _max_diff(sa, after_one["state_dict"])  # what the second epoch changed
+    print(f"max |single - 2 processes| over all weights after 6 steps: {diff:.3g} "
+          f"(the second epoch moved them by up to {moved:.3g})")
     for k in sa:
         torch.testing.assert_close(sb[k], sa[k], atol=ATOL, rtol=RTOL, msg=k)
-    assert moved is None or moved >= 0
+    assert moved > 100 * diff
     ra, rb = _rows(single), _rows(dist_run)
     assert [r["epoch"] for r in rb] == ["1", "2"]
     for x, y in zip(ra, rb):
