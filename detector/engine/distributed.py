@@ -98,10 +98,12 @@ def plan_epoch(order: Sequence[int], batch: int, ctx: DistContext) -> list[dict[
     Each step is ``{"indices": dataset indices, "positions": their places in ``order``,
     "weight": world_size * share / global batch}`` (weight 0 for a padding copy).
 
-    >>> [s["indices"] for s in plan_epoch([5, 3, 8, 1, 9], 4, DistContext(1, 2, 1))]
-    [[8, 1], [9]]
-    >>> [s["weight"] for s in plan_epoch([5, 3, 8, 1, 9], 4, DistContext(1, 2, 1))]
-    [1.0, 0.0]
+    >>> rank0 = plan_epoch([5, 3, 8, 1, 9], 4, DistContext(0, 2, 0))
+    >>> rank1 = plan_epoch([5, 3, 8, 1, 9], 4, DistContext(1, 2, 1))
+    >>> [s["indices"] for s in rank0], [s["indices"] for s in rank1]
+    ([[5, 3], [9]], [[8, 1], [9]])
+    >>> [s["weight"] for s in rank0], [s["weight"] for s in rank1]
+    ([1.0, 0.0], [1.0, 2.0])
     """
     steps = []
     world, rank = ctx.world_size, ctx.rank
