@@ -73,7 +73,9 @@ def test_shards_cover_the_single_process_order_once_per_epoch():
 @pytest.mark.slow
 def test_two_processes_reach_the_weights_of_one_and_resume(tiny_data, tmp_path, capsys):
     single, dist_run = tmp_path / "single", tmp_path / "ddp"
-    assert main(_args(tiny_data, single, 2)) == 0, capsys.readouterr().err
+    # the one-process reference samples per image as torchrun's ranks always do
+    assert main(_args(tiny_data, single, 2) + ["--per-image-sampling"]) == 0, \
+        capsys.readouterr().err
     first = _torchrun(_args(tiny_data, dist_run, 1))
     assert first.returncode == 0, first.stderr[-3000:]
     after_one = load_checkpoint(dist_run / "last.pt")

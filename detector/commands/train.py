@@ -146,6 +146,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--amp", action="store_const", const=True, default=None,
                    help="mixed precision: autocast to bfloat16 on the CPU, float16 with a "
                         "gradient scaler (and channels_last) on CUDA")
+    p.add_argument("--per-image-sampling", action="store_const", const=True, default=None,
+                   help="draw the RPN and RoI loss samples of each image from a seed of (seed, "
+                        "epoch, position in the epoch) instead of torch's global RNG: always "
+                        "on under torchrun; give it to a one-process run that should match one")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     add_device_argument(p)
     p.set_defaults(func=run, device=None)
@@ -171,7 +175,7 @@ def config_from_args(args: argparse.Namespace):
                  "backbone_weights", "gate", "attention", "augment", "train_difficult",
                  "camera_lr_factor",
                  "fill_policy", "seed",
-                 "workers", "device", "val_every", "amp"):
+                 "workers", "device", "val_every", "amp", "per_image_sampling"):
         v = getattr(args, name, None)
         if v is not None:
             kw[name] = v

@@ -21,8 +21,9 @@ permutation (or, for weighted mixes, a weighted draw) from a ``torch.Generator``
 with ``(seed, e)``; augmentation draws from per-item numpy generators seeded with
 ``(seed, e, index)`` (:class:`detector.data.dataset.RawDetectionDataset`); torch's global
 RNG (used by torchvision's RPN/RoI samplers) is seeded once and saved in every checkpoint.
-The loss samplers draw per image from a seed of ``(seed, epoch, position)``
-(:mod:`detector.model.sampling`). A run killed at any point and resumed with ``resume=True``
+With ``per_image_sampling`` (always on under ``torchrun``) the loss samplers instead draw
+per image from a seed of ``(seed, epoch, position)`` (:mod:`detector.model.sampling`), so
+that one process and N processes sample alike. A run killed at any point and resumed with ``resume=True``
 restarts the unfinished epoch from ``last.pt`` and ends with bit-identical weights. Under
 ``torchrun`` the run is split across processes (:mod:`detector.engine.distributed`);
 ``amp`` trains under autocast (:mod:`detector.engine.train_step`).
@@ -128,6 +129,7 @@ class TrainConfig:
     init_checkpoint: str | None = None      # fine-tuning: start from this checkpoint's model
     samples_per_epoch: int | None = None    # weighted mixes: draws per epoch (None: the mix's size)
     amp: bool = False                       # autocast: bf16 on the CPU, fp16 + GradScaler on CUDA
+    per_image_sampling: bool = False        # RPN/RoI samples per image from (seed, epoch, position)
 
     def resolved(self, steps_per_epoch: int) -> "TrainConfig":
         """A copy with every ``None`` default made explicit and all values checked."""
@@ -351,6 +353,8 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
 
     hooks = hooks or Hooks()
     ctx = context_from_env()
+    if ctx.enabled and not cfg.per_image_sampling:  # ranks must sample as one process would
+        cfg = dataclasses.replace(cfg, per_image_sampling=True)
     out = Path(cfg.out)
     last_path, best_path = out / "last.pt", out / "best.pt"
     ckpt = None
@@ -484,9 +488,10 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
                 images = [im.to(device) for im in images]
                 if cfg.train_difficult:
                     targets = [as_ordinary_boxes(t) for t in targets]
-                targets = [with_sampling_seed({k: v.to(device) for k, v in t.items()},
-                                              cfg.seed, epoch, pos)
-                           for t, pos in zip(targets, plan[step]["positions"])]
+                targets = [{k: v.to(device) for k, v in t.items()} for t in targets]
+                if cfg.per_image_sampling:
+                    targets = [with_sampling_seed(t, cfg.seed, epoch, pos)
+                               for t, pos in zip(targets, plan[step]["positions"])]
                 losses = stepper.forward(images, cameras.to(device), targets)
                 loss = sum(losses.values())
                 values = {k: float(v.detach()) for k, v in losses.items()}
