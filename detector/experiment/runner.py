@@ -332,6 +332,7 @@ def read_run_status(run_dir: Path) -> dict | None:
 def ensure_trained(plan: RunPlan, runtime: Runtime) -> tuple[dict, bool]:
     """Train ``plan`` (or continue it from ``last.pt``) unless it finished; its run.json."""
     from rawsight_format.jsonio import write_report_json
+
     from ..engine.train import train
 
     done = read_run_status(plan.dir)
@@ -466,6 +467,13 @@ def execute(plans: Sequence[RunPlan], runtime: Runtime, *, title: str) -> list[R
     With ``runtime.report_only`` nothing is trained or evaluated: the outcomes are what
     the runs' folders hold (:func:`finished_outcome`).
     """
+    from ..engine.distributed import context_from_env
+
+    if context_from_env().enabled:  # the per-run locks would send the ranks to different runs
+        raise InputError("detector experiment does not run under torchrun yet; train each run "
+                         "with 'torchrun ... -m detector train', or start two experiment "
+                         "processes on one folder to share its runs")
+
     n = len(plans)
     if runtime.report_only:
         return [finished_outcome(plan, f"[{title} {k}/{n}] {plan.name}", runtime.progress)
