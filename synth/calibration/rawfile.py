@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
-from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -73,86 +72,44 @@ def _positive(value: Any) -> float | None:
     return v if math.isfinite(v) and v > 0 else None
 
 
-def _exif_number(tag: Any) -> float | None:
-    values = getattr(tag, "values", tag)
-    if isinstance(values, (list, tuple)):
-        if not values:
-            return None
-        values = values[0]
-    try:
-        if hasattr(values, "numerator"):
-            return _positive(Fraction(values.numerator, values.denominator)) \
-                if values.denominator else None
-        return _positive(values)
-    except (TypeError, ValueError, ZeroDivisionError):
-        return None
-
-
-def read_exif(path: str) -> dict[str, Any]:
-    """Camera settings, make and model from the file's EXIF (exifread); ``{}`` if none."""
-    import logging
-
-    import exifread
-
-    logging.getLogger("exifread").setLevel(logging.CRITICAL)
-    try:
-        with open(path, "rb") as fh:
-            tags = exifread.process_file(fh, details=False, extract_thumbnail=False)
-    except Exception:  # noqa: BLE001 - exifread raises many kinds on garbage input
-        return {}
-    names = {"iso": ("EXIF ISOSpeedRatings", "EXIF PhotographicSensitivity", "Image ISOSpeedRatings"),
-             "exposure_time_s": ("EXIF ExposureTime", "Image ExposureTime"),
-             "f_number": ("EXIF FNumber", "Image FNumber"),
-             "focal_length_mm": ("EXIF FocalLength", "Image FocalLength")}
-    out: dict[str, Any] = {}
-    for key, candidates in names.items():
-        tag = next((tags[n] for n in candidates if n in tags), None)
-        out[key] = _exif_number(tag) if tag is not None else None
-    for key, name in (("make", "Image Make"), ("model", "Image Model")):
-        if name in tags:
-            out[key] = str(tags[name]).strip() or None
-    return out
-
-
-def cfa_string(raw_pattern: Any, color_desc: bytes) -> str | None:
-    """``"RGGB"`` etc. from rawpy's 2 x 2 ``raw_pattern`` and ``color_desc``."""
-    desc = color_desc.decode("ascii", "replace") if isinstance(color_desc, bytes) else str(color_desc)
-    try:
-        s = "".join(desc[int(v)] for v in (raw_pattern[0][0], raw_pattern[0][1],
-                                            raw_pattern[1][0], raw_pattern[1][1]))
-    except (TypeError, IndexError, ValueError):
-        return None
-    return s if s in CFA_PATTERNS else None
-
-
 def read_raw_image(path: str | os.PathLike) -> RawImage:
     """Read a raw file LibRaw knows (DNG, NEF, CR2, RW2, ...) through rawpy.
 
     Raises :class:`InputError` with one sentence naming the file when it cannot be read,
     has no 2 x 2 RGB Bayer pattern, or holds no image data.
     """
-    import rawpy
+    from rawsight_format.rawmeta import (
+        RawFileError,
+        cfa_pattern_string,
+        read_exif_camera,
+        read_with_libraw,
+    )
 
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise InputError(f"{path}: no such file")
+
+    def decode(raw):
+        cm = np.asarray(raw.rgb_xyz_matrix, dtype=np.float64)[:3].ravel()
+        return {"mosaic": np.asarray(raw.raw_image_visible, dtype=np.float64).copy(),
+                "pattern": cfa_pattern_string(raw.raw_pattern, raw.color_desc),
+                "color_desc": raw.color_desc,
+                "black": float(np.mean(raw.black_level_per_channel)),
+                "white": float(raw.white_level), "cm": cm,
+                "other": {"iso": _positive(raw.other.iso_speed),
+                          "exposure_time_s": _positive(raw.other.shutter_speed),
+                          "f_number": _positive(raw.other.aperture),
+                          "focal_length_mm": _positive(raw.other.focal_length)}}
+
     try:
-        with rawpy.imread(path) as raw:
-            mosaic = np.asarray(raw.raw_image_visible, dtype=np.float64).copy()
-            pattern = cfa_string(raw.raw_pattern, raw.color_desc)
-            black = float(np.mean(raw.black_level_per_channel))
-            white = float(raw.white_level)
-            cm = np.asarray(raw.rgb_xyz_matrix, dtype=np.float64)[:3].ravel()
-            other = {"iso": _positive(raw.other.iso_speed),
-                     "exposure_time_s": _positive(raw.other.shutter_speed),
-                     "f_number": _positive(raw.other.aperture),
-                     "focal_length_mm": _positive(raw.other.focal_length)}
-    except (rawpy.LibRawError, OSError, ValueError, AttributeError) as exc:
-        raise InputError(f"{path}: LibRaw cannot read it as a raw file ({type(exc).__name__}: "
-                         f"{exc})") from None
+        got, _ = read_with_libraw(path, decode)
+    except RawFileError as exc:
+        raise InputError(str(exc)) from None
+    mosaic, black, white, cm, other = (got[k] for k in ("mosaic", "black", "white", "cm", "other"))
+    pattern = got["pattern"] if got["pattern"] in CFA_PATTERNS else None
     if pattern is None:
         raise InputError(f"{path}: not a 2 x 2 RGB Bayer raw file (LibRaw pattern "
-                         f"{raw.color_desc!r})")
+                         f"{got['pattern']!r} of {got['color_desc']!r})")
     if not 0 <= black < white:
         raise InputError(f"{path}: impossible black / white levels {black:g} / {white:g}")
     if mosaic.ndim != 2 or min(mosaic.shape) < 4:
@@ -161,7 +118,7 @@ def read_raw_image(path: str | os.PathLike) -> RawImage:
     if above > MAX_ABOVE_WHITE:
         raise InputError(f"{path}: {100 * above:.1f} % of its raw values exceed its white level "
                          f"{white:g}; the image data is corrupt (a truncated file?)")
-    exif = read_exif(path)
+    exif = read_exif_camera(path)
     camera = {k: exif.get(k) or other[k] for k in CAMERA_KEYS}
     return RawImage(path=path, mosaic=mosaic, cfa_pattern=pattern, black_level=black,
                     white_level=white, camera=camera, make=exif.get("make"),
