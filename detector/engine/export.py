@@ -87,19 +87,16 @@ def export_onnx(model, path: str | os.PathLike, *, height: int = 400, width: int
         args = args + (EXAMPLE_CAMERA,)
     dynamic = {"image": {1: "height", 2: "width"}}
     dynamic.update({k: {0: "detections"} for k in OUTPUT_NAMES})
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        # traced with autograd on: no_grad would take MultiheadAttention's fused fast path
-        # (aten::_native_multi_head_attention), which has no ONNX export
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # tracer warnings on torchvision's size checks
-            torch.onnx.export(wrapper, args, str(tmp), dynamo=False, opset_version=opset,
-                              input_names=names, output_names=list(OUTPUT_NAMES),
-                              dynamic_axes=dynamic)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    from rawsight_format.atomic import atomic_path
+
+    # the temporary keeps the .onnx suffix; it is renamed onto ``path`` when complete
+    # traced with autograd on: no_grad would take MultiheadAttention's fused fast path
+    # (aten::_native_multi_head_attention), which has no ONNX export
+    with atomic_path(path, suffix=".tmp.onnx") as tmp, warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # tracer warnings on torchvision's size checks
+        torch.onnx.export(wrapper, args, str(tmp), dynamo=False, opset_version=opset,
+                          input_names=names, output_names=list(OUTPUT_NAMES),
+                          dynamic_axes=dynamic)
     return {"path": str(path), "inputs": names, "outputs": list(OUTPUT_NAMES), "opset": opset}
 
 
@@ -160,5 +157,14 @@ def compare_detections(reference: dict, candidate: dict, *, iou: float = 0.99,
     return out
 
 
-__all__ = ["OnnxDetector", "export_onnx", "onnx_session", "run_onnx", "compare_detections",
-           "input_names", "example_image", "EXAMPLE_CAMERA", "OUTPUT_NAMES"]
+__all__ = [
+    "EXAMPLE_CAMERA",
+    "OUTPUT_NAMES",
+    "OnnxDetector",
+    "compare_detections",
+    "example_image",
+    "export_onnx",
+    "input_names",
+    "onnx_session",
+    "run_onnx",
+]
