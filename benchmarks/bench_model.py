@@ -482,15 +482,21 @@ def _overhead(args, device) -> None:
           f"({100 * r['encoder_params'] / r['model_params']:.2f} %)")
 
 
+def bench_raw_file(raw: str | None, folder: Path) -> Path:
+    """The raw file a latency benchmark reads: ``raw`` if given, else a synthetic
+    PASCAL-RAW-sized DNG written into ``folder`` (:func:`make_full_size_dng`)."""
+    if raw:
+        return Path(raw)
+    t0 = time.perf_counter()
+    path = make_full_size_dng(folder)
+    print(f"(wrote a synthetic 4012 x 6034 DNG in {time.perf_counter() - t0:.1f} s)")
+    return path
+
+
 def _latency(args, device) -> None:
     print("\n== 2. full-size raw file -> detections, batch 1 (median)")
     with tempfile.TemporaryDirectory() as tmp:
-        if args.raw:
-            path = Path(args.raw)
-        else:
-            t0 = time.perf_counter()
-            path = make_full_size_dng(Path(tmp))
-            print(f"(wrote a synthetic 4012 x 6034 DNG in {time.perf_counter() - t0:.1f} s)")
+        path = bench_raw_file(args.raw, Path(tmp))
         p = bench_raw_vs_rgb_path(path, args.backbone, max(1, min(args.repeats, 3)), device)
     raw_total = sum(_med(v) for v in p["raw"].values())
     rgb_total = sum(_med(v) for v in p["rgb"].values())

@@ -121,14 +121,9 @@ def main(argv=None) -> int:
           f"{args.backbone}, {args.repeats} repeats; load average {load[0]:.2f} on "
           f"{os.cpu_count()} cores")
     with tempfile.TemporaryDirectory() as tmp:
-        if args.raw:
-            path = Path(args.raw)
-        else:
-            from bench_model import make_full_size_dng
+        from bench_model import bench_raw_file
 
-            t0 = time.perf_counter()
-            path = make_full_size_dng(Path(tmp))
-            print(f"(wrote a synthetic 4012 x 6034 DNG in {time.perf_counter() - t0:.1f} s)")
+        path = bench_raw_file(args.raw, Path(tmp))
         r = bench(path, args.backbone, max(1, args.repeats), args.threads, Path(tmp))
     med = statistics.median
     t = r["times"]
