@@ -131,11 +131,64 @@ def test_a_global_batch_loss_is_the_weighted_mean_of_its_shares(tiny_data):
         assert whole[k] == pytest.approx(one[k] / 3 + two[k] * 2 / 3, rel=1e-6, abs=1e-8), k
 
 
-def test_experiment_under_torchrun_is_a_clear_error(monkeypatch):
-    from detector.errors import InputError
-    from detector.experiment.runner import Runtime, execute
+def _experiment_args(data, out):
+    # the smoke recipe with the equivalence test's sizes (RoI and anchor samples every frame
+    # fills, an uneven split of the global batch of 3); per-image sampling recorded in the
+    # recipe, so that the one-process experiment samples as the ranks do
+    sets = ["backbone=resnet18", "batch=3", "epochs=2", "per_image_sampling=true",
+            "model_options.box_batch_size_per_image=8", "model_options.box_head_width=64",
+            "model_options.rpn_batch_size_per_image=32"]
+    return ["experiment", "table1", "--train", f"{data}#train", "--test", f"{data}#test",
+            "--preset", "smoke", "--seeds", "1", "--kinds", "raw-cam", "--out", str(out),
+            "--device", "cpu", "--threads", "1",
+            *[a for kv in sets for a in ("--set", kv)]]
 
-    monkeypatch.setenv("WORLD_SIZE", "2")
-    monkeypatch.setenv("RANK", "0")
-    with pytest.raises(InputError, match="does not run under torchrun"):
-        execute([], Runtime(), title="table1")
+
+@pytest.mark.slow
+def test_an_experiment_under_torchrun_trains_its_runs_like_one_process(tiny_data, tmp_path,
+                                                                        capsys):
+    """``torchrun ... -m detector experiment table1``: the ranks train each run together
+    (the weights of one process), evaluate it with gathered detections (its metrics), rank
+    0 alone writes the files and speaks, and a second launch keeps the finished run."""
+    import json
+
+    single, dist_run = tmp_path / "single", tmp_path / "ddp"
+    assert main(_experiment_args(tiny_data, single) + ["--quiet"]) == 0, capsys.readouterr().err
+    first = _torchrun(_experiment_args(tiny_data, dist_run))
+    assert first.returncode == 0, first.stderr[-3000:]
+    run_a, run_b = single / "runs" / "raw-cam-seed0", dist_run / "runs" / "raw-cam-seed0"
+    a, b = load_checkpoint(run_a / "last.pt"), load_checkpoint(run_b / "last.pt")
+    assert a["iteration"] == b["iteration"] == 4  # 2 global batches of 3 per epoch, 2 epochs
+    for k in a["state_dict"]:
+        torch.testing.assert_close(b["state_dict"][k], a["state_dict"][k], atol=ATOL,
+                                   rtol=RTOL, msg=k)
+    ma = json.loads((run_a / "eval" / "metrics.json").read_text())
+    mb = json.loads((run_b / "eval" / "metrics.json").read_text())
+    assert mb["overall"]["images"] == ma["overall"]["images"] == 2  # both test items gathered
+    for k in ("map_50", "map"):
+        assert mb["overall"][k] == pytest.approx(ma["overall"][k], abs=1e-6), k
+    assert (dist_run / "table1.md").is_file() and (run_b / "run.json").is_file()
+    assert first.stderr.count("[table1 1/1] raw-cam-seed0: trained") == 1  # rank 0 speaks
+    assert first.stdout.count("detector experiment table1:") == 1
+    assert not list(dist_run.rglob("*.tmp")) and not list(dist_run.rglob(".*.tmp"))
+    again = _torchrun(_experiment_args(tiny_data, dist_run))
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert "raw-cam-seed0: kept" in again.stderr
+    assert load_checkpoint(run_b / "last.pt")["iteration"] == 4
+
+
+@pytest.mark.slow
+def test_rank_0s_refusal_stops_every_rank(tiny_data, tmp_path):
+    """Rank 0 alone checks the --out folder; its sentence reaches the other rank, which
+    stops too instead of waiting for rank 0 forever."""
+    out = tmp_path / "busy"
+    out.mkdir()
+    (out / "notes.txt").write_text("someone else's folder")
+    res = _torchrun(_experiment_args(tiny_data, out))
+    assert res.returncode != 0, res.stderr[-3000:]
+    assert res.stderr.count("exitcode  : 2") == 2  # both ranks stopped on an input error
+    assert res.stderr.count("the folder is not empty") == 2  # one sentence per rank
+    # the one traceback is torchrun's own report that its workers failed, none of ours
+    assert res.stderr.count("Traceback") == 1 and "ChildFailedError" in res.stderr
+    assert "/detector/" not in res.stderr and "InputError" not in res.stderr
+    assert not (out / "experiment.yaml").exists()

@@ -154,6 +154,12 @@ def _runtime(args):
                    report_only=getattr(args, "report_only", False))
 
 
+def _is_main() -> bool:
+    from ..engine.distributed import context_from_env
+
+    return context_from_env().is_main
+
+
 def _no_config_with_from(args, names: tuple[str, ...]) -> None:
     given = [n for n in names if getattr(args, n, None) is not None]
     if given:
@@ -187,6 +193,8 @@ def run_table1(args: argparse.Namespace) -> int:
         out = Path(args.out)
     _warn_size(cfg.preset, cfg.train)
     result = table1.run_table1(cfg, out, _runtime(args))
+    if not _is_main():  # torchrun: rank 0 reports
+        return 1 if result.failed else 0
     print(f"detector experiment table1: {out}: {len(result.outcomes) - len(result.failed)} of "
           f"{len(result.outcomes)} runs done")
     print(Path(result.files["md"]).read_text(encoding="utf-8").split("\n## ")[0].strip())
@@ -214,6 +222,8 @@ def run_stress(args: argparse.Namespace) -> int:
                                   split=args.split, batch=args.batch or 4)
         out = Path(args.out) if args.out else Path(args.runs[0]) / "stress"
     result = stress.run_stress(cfg, out, _runtime(args))
+    if not _is_main():  # torchrun: rank 0 reports
+        return 0
     pngs = [str(v) for k, v in result.files.items() if k.startswith("png:")]
     print(f"detector experiment stress: {out}: {len(result.run_rows)} evaluations "
           f"({len({r['run'] for r in result.run_rows})} runs x "
@@ -267,6 +277,8 @@ def run_mix(args: argparse.Namespace) -> int:
                               overrides=parse_set(args.overrides))
         out = Path(args.out)
     result = mix.run_mix(cfg, out, _runtime(args))
+    if not _is_main():  # torchrun: rank 0 reports
+        return 1 if result.failed else 0
     print(f"detector experiment mix: {out}: {len(result.outcomes) - len(result.failed)} of "
           f"{len(result.outcomes)} runs done")
     for a in result.arms:

@@ -27,6 +27,7 @@ GroupNorm and FrozenBatchNorm are per image and unaffected).
 
 from __future__ import annotations
 
+import contextlib
 import os
 from dataclasses import dataclass
 from typing import Any, Sequence
@@ -195,5 +196,46 @@ def shutdown(ctx: DistContext) -> None:
         dist.destroy_process_group()
 
 
+@contextlib.contextmanager
+def joined(ctx: DistContext, device, batch: int | None = None):
+    """The process group for the block: joined on entry (:func:`init_distributed`) and left on
+    exit, unless the caller already joined it (then the caller leaves it). A command that
+    trains several runs (``detector experiment``) holds it across them; each run's
+    :func:`detector.engine.train.train` then neither joins nor leaves. Yields the rank's
+    device."""
+    import torch.distributed as dist
+
+    owned = ctx.enabled and not dist.is_initialized()
+    device = init_distributed(ctx, device, ctx.world_size if batch is None else batch)
+    try:
+        yield device
+    finally:
+        if owned:
+            shutdown(ctx)
+
+
+def on_main(ctx: DistContext, fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` on rank 0 alone (file writes, lock decisions); its result on
+    every rank. An :class:`InputError` it raises is raised on every rank, so no rank waits
+    for one that stopped.
+
+    >>> on_main(DistContext(), lambda a: a + 1, 1)
+    2
+    """
+    if not ctx.enabled:
+        return fn(*args, **kwargs)
+    result, error = None, None
+    if ctx.is_main:
+        try:
+            result = fn(*args, **kwargs)
+        except InputError as exc:
+            error = str(exc)
+    result, error = broadcast((result, error), ctx)
+    if error is not None:
+        raise InputError(error)
+    return result
+
+
 __all__ = ["DistContext", "context_from_env", "init_distributed", "plan_epoch", "reduce_mean",
-           "broadcast", "barrier", "gathered_inference", "wrap_model", "shutdown"]
+           "broadcast", "barrier", "gathered_inference", "wrap_model", "shutdown",
+           "joined", "on_main"]

@@ -359,6 +359,13 @@ def evaluate_model(model, dataset, *, out_dir: str | Path | None = None, device=
     """
     gts, dets, cams = run_inference(model, dataset, device=device, batch_size=batch_size,
                                     workers=workers, progress=progress)
+    return score_detections(gts, dets, cams, out_dir=out_dir, bins=bins, extra=extra)
+
+
+def score_detections(gts, dets, cams, *, out_dir: str | Path | None = None, bins=None,
+                     extra: Mapping[str, Any] | None = None) -> dict:
+    """:func:`evaluate_detections` of :func:`run_inference`'s output, ``extra`` merged in
+    front; with ``out_dir``: writes ``metrics.json`` and ``precision_recall.png`` there."""
     metrics = evaluate_detections(gts, dets, cameras=cams, bins=bins, return_coco=True)
     ev = metrics.pop("_cocoeval")
     if extra:

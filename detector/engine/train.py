@@ -388,6 +388,9 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
     steps_per_epoch = math.ceil(draws / cfg.batch)
     cfg = cfg.resolved(steps_per_epoch)
     device = resolve_device(cfg.device)
+    import torch.distributed as dist
+
+    owns_group = ctx.enabled and not dist.is_initialized()  # else an experiment holds it
     device = init_distributed(ctx, device, cfg.batch)
 
     # -- model, optimiser, schedule ------------------------------------------------------
@@ -569,7 +572,8 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
     finally:
         if writer is not None:
             writer.close()
-        shutdown(ctx)
+        if owns_group:
+            shutdown(ctx)
     return TrainResult(out=out, epochs_done=len(history), iterations=iteration, history=history,
                        best=best, last_checkpoint=last_path,
                        best_checkpoint=best_path if best_path.exists() else None)

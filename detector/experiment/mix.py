@@ -31,6 +31,7 @@ from typing import Any, Mapping, Sequence
 
 from rawsight_format.atomic import atomic_write_text
 
+from ..engine.distributed import on_main
 from ..errors import InputError
 from .presets import get_preset, kind_train_fields
 from .report import METRICS, fmt_mean_std, markdown_table, mean_std, plot_share_curve, write_csv
@@ -43,6 +44,7 @@ from .runner import (
     check_recipe,
     check_specs,
     execute,
+    experiment_job,
     prepare_experiment_folder,
     read_experiment,
 )
@@ -240,12 +242,13 @@ def run_mix(cfg: MixConfig, out: str | os.PathLike, runtime: Runtime | None = No
     n_real = check_data([cfg.real], rep, "--real", fill)
     n_synth = check_data(cfg.synth, rep, "--synth", fill)
     n_test = check_data(cfg.test, rep, "--test", fill)
-    out = prepare_experiment_folder(out, cfg.to_dict())
-    plans = plan_runs(cfg, out, n_real, n_synth)
-    outcomes = execute(plans, runtime, title="mix")
-    arms = summarise(cfg, outcomes)
-    files = write_reports(cfg, arms, outcomes, out, n_real=n_real, n_synth=n_synth,
-                          n_test=n_test)
+    with experiment_job(runtime) as ctx:  # torchrun: every run data-parallel, rank 0 writes
+        out = on_main(ctx, prepare_experiment_folder, out, cfg.to_dict())
+        plans = plan_runs(cfg, out, n_real, n_synth)
+        outcomes = execute(plans, runtime, title="mix")
+        arms = summarise(cfg, outcomes)
+        files = on_main(ctx, write_reports, cfg, arms, outcomes, out, n_real=n_real,
+                        n_synth=n_synth, n_test=n_test)
     return MixResult(out=out, outcomes=outcomes, arms=arms, files=files)
 
 

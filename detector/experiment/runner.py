@@ -18,6 +18,7 @@ ends with the same weights as an uninterrupted run); an evaluation whose
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import math
@@ -279,6 +280,23 @@ class Runtime:
                                    progress=self.progress)
 
 
+@contextlib.contextmanager
+def experiment_job(runtime: Runtime):
+    """The ``torchrun`` process group, held for a whole experiment (every run, evaluation and
+    report); yields the :class:`~detector.engine.distributed.DistContext` (one process: no
+    group). Under it, :func:`execute` trains each run with all ranks, evaluations are
+    gathered on rank 0, and rank 0 alone takes the run locks and writes the files."""
+    from ..device import resolve_device
+    from ..engine.distributed import context_from_env, joined
+
+    ctx = context_from_env()
+    if not ctx.enabled:
+        yield ctx
+        return
+    with joined(ctx, resolve_device(runtime.device)):
+        yield ctx
+
+
 @dataclass
 class RunPlan:
     """One training run of an experiment and the test data it is evaluated on."""
@@ -311,7 +329,11 @@ class RunOutcome:
 
 
 def say(msg: str, progress: bool = True) -> None:
-    """A status line that does not break tqdm bars."""
+    """A status line that does not break tqdm bars (rank 0's alone under ``torchrun``)."""
+    from ..engine.distributed import context_from_env
+
+    if not context_from_env().is_main:
+        return
     if not progress:
         print(msg, file=sys.stderr)
         return
@@ -331,22 +353,28 @@ def read_run_status(run_dir: Path) -> dict | None:
 
 def ensure_trained(plan: RunPlan, runtime: Runtime) -> tuple[dict, bool]:
     """Train ``plan`` (or continue it from ``last.pt``) unless it finished; its run.json."""
-    from rawsight_format.jsonio import write_report_json
-
+    from ..engine.distributed import context_from_env, on_main
     from ..engine.train import train
 
-    done = read_run_status(plan.dir)
+    ctx = context_from_env()
+    done = on_main(ctx, read_run_status, plan.dir)
     if done is not None:
         return done, False
     cfg = runtime.apply(plan.train)
     t0 = time.time()
-    result = train(cfg, resume=True)
+    result = train(cfg, resume=True)  # every rank of a torchrun job
     record = {"name": plan.name, "status": "trained", **plan.info,
               "epochs": result.epochs_done, "iterations": result.iterations,
               "checkpoint": "last.pt", "train_seconds_this_session": round(time.time() - t0, 1),
               "final_loss": (result.history[-1].get("loss") if result.history else None)}
-    write_report_json(plan.dir / RUN_FILE, record)
-    return record, True
+    return on_main(ctx, _write_run_record, plan.dir, record), True
+
+
+def _write_run_record(run_dir: Path, record: dict) -> dict:
+    from rawsight_format.jsonio import write_report_json
+
+    write_report_json(run_dir / RUN_FILE, record)
+    return record
 
 
 def evaluation_done(eval_dir: Path, checkpoint: Path, data: Sequence[str]) -> dict | None:
@@ -371,9 +399,11 @@ def evaluate_checkpoint(checkpoint: Path, data: Sequence[str], eval_dir: Path, *
     from ..checkpoint import load_checkpoint, model_from_checkpoint
     from ..data.spec import build_dataset
     from ..device import resolve_device
-    from ..engine.evaluate import evaluate_model
+    from ..engine.distributed import context_from_env, gathered_inference, on_main
+    from ..engine.evaluate import evaluate_model, score_detections
 
-    kept = evaluation_done(eval_dir, checkpoint, data)
+    ctx = context_from_env()
+    kept = on_main(ctx, evaluation_done, eval_dir, checkpoint, data)
     if kept is not None:
         return kept
     device = resolve_device(runtime.device)
@@ -387,8 +417,12 @@ def evaluate_checkpoint(checkpoint: Path, data: Sequence[str], eval_dir: Path, *
             "epoch": ckpt.get("epoch") if ckpt else None, "data": [str(s) for s in data],
             "mix": mix}
     info.update(extra or {})
-    return evaluate_model(model, dataset, out_dir=eval_dir, device=device, batch_size=batch,
-                          workers=runtime.workers, progress=runtime.progress, extra=info)
+    if not ctx.enabled:
+        return evaluate_model(model, dataset, out_dir=eval_dir, device=device, batch_size=batch,
+                              workers=runtime.workers, progress=runtime.progress, extra=info)
+    found = gathered_inference(model, dataset, ctx, device=device, batch_size=batch,
+                               workers=runtime.workers, progress=runtime.progress and ctx.is_main)
+    return on_main(ctx, lambda: score_detections(*found, out_dir=eval_dir, extra=info))
 
 
 def run_lock(plan: RunPlan):
@@ -443,18 +477,27 @@ def finished_outcome(plan: RunPlan, head: str, progress: bool = True) -> RunOutc
 
 
 def _try_plan(plan: RunPlan, runtime: Runtime, head: str) -> RunOutcome | None:
-    """``_run_plan`` under the plan's lock; ``None`` when another process holds it."""
+    """``_run_plan`` under the plan's lock; ``None`` when another process holds it. Under
+    ``torchrun`` rank 0 takes the lock and every rank follows its decision."""
     from filelock import Timeout
 
-    lock = run_lock(plan)
-    try:
-        lock.acquire()
-    except Timeout:
+    from ..engine.distributed import broadcast, context_from_env
+
+    ctx = context_from_env()
+    lock = run_lock(plan) if ctx.is_main else None
+    got = True
+    if lock is not None:
+        try:
+            lock.acquire()
+        except Timeout:
+            got = False
+    if not broadcast(got, ctx):
         return None
     try:
         return _run_plan(plan, runtime, head)
     finally:
-        lock.release()
+        if lock is not None:
+            lock.release()
 
 
 def execute(plans: Sequence[RunPlan], runtime: Runtime, *, title: str) -> list[RunOutcome]:
@@ -466,14 +509,11 @@ def execute(plans: Sequence[RunPlan], runtime: Runtime, *, title: str) -> list[R
     started on one experiment share its runs; the one that finishes last has them all.
     With ``runtime.report_only`` nothing is trained or evaluated: the outcomes are what
     the runs' folders hold (:func:`finished_outcome`).
+
+    Under ``torchrun`` (inside :func:`experiment_job`) all ranks go through the plans
+    together: each run is trained data-parallel and evaluated with gathered detections,
+    and every decision (lock, kept run, kept evaluation) is rank 0's, broadcast.
     """
-    from ..engine.distributed import context_from_env
-
-    if context_from_env().enabled:  # the per-run locks would send the ranks to different runs
-        raise InputError("detector experiment does not run under torchrun yet; train each run "
-                         "with 'torchrun ... -m detector train', or start two experiment "
-                         "processes on one folder to share its runs")
-
     n = len(plans)
     if runtime.report_only:
         return [finished_outcome(plan, f"[{title} {k}/{n}] {plan.name}", runtime.progress)
@@ -512,4 +552,4 @@ def finite_or_none(v) -> float | None:
 __all__ = ["EXPERIMENT_FILE", "RunPlan", "RunOutcome", "Runtime", "apply_overrides",
            "check_recipe", "check_specs", "check_data", "evaluate_checkpoint", "execute",
            "parse_set", "prepare_experiment_folder", "read_experiment", "read_run_status",
-           "dump_yaml", "finished_outcome", "say"]
+           "dump_yaml", "finished_outcome", "say", "experiment_job"]

@@ -27,6 +27,7 @@ from typing import Any, Mapping, Sequence
 
 from rawsight_format.atomic import atomic_write_text
 
+from ..engine.distributed import on_main
 from ..errors import InputError
 from .report import (
     METRIC_TITLES,
@@ -42,6 +43,7 @@ from .runner import (
     RUN_FILE,
     Runtime,
     evaluate_checkpoint,
+    experiment_job,
     prepare_experiment_folder,
     read_experiment,
     read_json_file,
@@ -215,9 +217,6 @@ class StressResult:
 def run_stress(cfg: StressConfig, out: str | os.PathLike, runtime: Runtime | None = None
                ) -> StressResult:
     """Evaluate every run on every value of every sweep; tables and one figure per sweep."""
-    from ..checkpoint import model_from_checkpoint
-    from ..device import resolve_device
-
     runtime = runtime or Runtime()
     if isinstance(cfg.batch, bool) or cfg.batch < 1:
         raise InputError(f"--batch must be a positive integer, got {cfg.batch}")
@@ -234,7 +233,20 @@ def run_stress(cfg: StressConfig, out: str | os.PathLike, runtime: Runtime | Non
                 if not (ds / "splits" / f"{cfg.split}.txt").is_file():
                     raise InputError(f"--split {cfg.split}: {ds}/splits/{cfg.split}.txt does "
                                      "not exist")
-    out = prepare_experiment_folder(out, cfg.to_dict())
+    with experiment_job(runtime) as ctx:  # torchrun: gathered evaluations, rank 0 writes
+        out = on_main(ctx, prepare_experiment_folder, out, cfg.to_dict())
+        run_rows = _evaluate_all(cfg, runs, sweeps, out, runtime)
+        rows = aggregate(run_rows)
+        result = StressResult(out=out, rows=rows, run_rows=run_rows)
+        result.files = on_main(ctx, write_reports, cfg, sweeps, runs, rows, run_rows, out)
+    return result
+
+
+def _evaluate_all(cfg: StressConfig, runs, sweeps, out: Path, runtime: Runtime) -> list[dict]:
+    """Every run on every sweep value (kept evaluations are read back); one row each."""
+    from ..checkpoint import model_from_checkpoint
+    from ..device import resolve_device
+
     device = resolve_device(runtime.device)
     run_rows: list[dict] = []
     total = len(runs) * sum(len(s.values) for s in sweeps)
@@ -263,10 +275,7 @@ def run_stress(cfg: StressConfig, out: str | os.PathLike, runtime: Runtime | Non
                                  **{k: o[k] for k in METRICS}, "images": o["images"],
                                  "objects": o["objects"],
                                  "metrics_file": str(eval_dir / "metrics.json")})
-    rows = aggregate(run_rows)
-    result = StressResult(out=out, rows=rows, run_rows=run_rows)
-    result.files = write_reports(cfg, sweeps, runs, rows, run_rows, out)
-    return result
+    return run_rows
 
 
 def aggregate(run_rows: Sequence[Mapping[str, Any]]) -> list[dict]:

@@ -27,6 +27,7 @@ from typing import Any, Mapping, Sequence
 
 from rawsight_format.atomic import atomic_write_text
 
+from ..engine.distributed import on_main
 from ..errors import InputError
 from .presets import get_preset, kind_train_fields
 from .report import (
@@ -49,6 +50,7 @@ from .runner import (
     check_recipe,
     check_specs,
     execute,
+    experiment_job,
     prepare_experiment_folder,
     read_experiment,
 )
@@ -177,13 +179,14 @@ def run_table1(cfg: Table1Config, out: str | os.PathLike, runtime: Runtime | Non
         if rep not in sizes:
             sizes[rep] = (check_data(cfg.train, rep, "--train", fill),
                           check_data(cfg.test, rep, "--test", fill))
-    prepare_experiment_folder(out, cfg.to_dict())
-    plans = plan_runs(cfg, out)
-    outcomes = execute(plans, runtime, title="table1")
-    summary = summarise(cfg, outcomes)
-    summary["images"] = {"train": next(iter(sizes.values()))[0],
-                         "test": next(iter(sizes.values()))[1]}
-    files = write_reports(cfg, summary, out)
+    with experiment_job(runtime) as ctx:  # torchrun: every run data-parallel, rank 0 writes
+        on_main(ctx, prepare_experiment_folder, out, cfg.to_dict())
+        plans = plan_runs(cfg, out)
+        outcomes = execute(plans, runtime, title="table1")
+        summary = summarise(cfg, outcomes)
+        summary["images"] = {"train": next(iter(sizes.values()))[0],
+                             "test": next(iter(sizes.values()))[1]}
+        files = on_main(ctx, write_reports, cfg, summary, out)
     return Table1Result(out=out, outcomes=outcomes, summary=summary, files=files)
 
 
