@@ -87,13 +87,13 @@ def make_scene(task: SceneTask, renderer: RenderBackend | None = None) -> dict[s
     import time
 
     from .dataset import DatasetWriter
-    from .generate import _limit_threads, _renderer, capture_item, item_id, write_capture
+    from .generate import capture_item, item_id, limit_threads, renderer_for, write_capture
 
-    _limit_threads(task.threads)
+    limit_threads(task.threads)
     t0 = time.perf_counter()
     job = task.job
     k = job.captures_per_scene
-    first = capture_item(job, task.index, _renderer(renderer, job.scene_config))
+    first = capture_item(job, task.index, renderer_for(renderer, job.scene_config))
     t1 = time.perf_counter()
     writer = DatasetWriter(task.out_dir)
     ids, objects = [], 0

@@ -61,7 +61,8 @@ from .photosites import (
 from .runner import RunReport, import_ray, run_tasks  # noqa: F401  (re-exported)
 from .sensor import CameraSettings, SensorModel, SensorProfile, load_profile
 
-__all__ = ["PASCALRAW_PHOTOSITES", "Job", "build_job", "generate_dataset", "item_id", "item_seed"]
+__all__ = ["PASCALRAW_PHOTOSITES", "Job", "build_job", "generate_dataset", "item_id", "item_seed",
+           "renderer_for", "limit_threads"]
 
 STATE_FILE = ".rawsight-generate.json"
 ID_DIGITS = 6
@@ -403,7 +404,7 @@ def raw_storage_record(frame, profile: SensorProfile) -> dict[str, Any]:
             "units": "stored value = mean DN of the averaged photosites x dn_scale, rounded"}
 
 
-def _renderer(renderer: RenderBackend | None = None,
+def renderer_for(renderer: RenderBackend | None = None,
               scene_config: Mapping[str, Any] | None = None) -> RenderBackend:
     """The given renderer, or a new Mitsuba one set up from the scene config's render
     section."""
@@ -414,7 +415,7 @@ def _renderer(renderer: RenderBackend | None = None,
     return Renderer.from_config(scene_config or {})
 
 
-def _limit_threads(threads: int | None) -> None:
+def limit_threads(threads: int | None) -> None:
     """Give each worker its share of the cores (Dr.Jit otherwise uses all of them)."""
     if not threads:
         return
@@ -538,7 +539,7 @@ def generate_dataset(job: Job, out_dir: str | os.PathLike, n: int, *, workers: i
     tasks = [SceneTask(job=job, out_dir=str(out), index=i, captures=tuple(js), threads=threads)
              for i, js in sorted(missing.items())]
     if renderer is None and tasks and workers <= 1 and ray_address is None:
-        renderer = _renderer(None, job.scene_config)  # one renderer for all in-process items
+        renderer = renderer_for(None, job.scene_config)  # one renderer for all in-process items
     report = run_tasks(make_scene, tasks, [item_id(t.index) for t in tasks], workers=workers,
                        ray_address=ray_address, renderer=renderer, progress=progress,
                        desc="generate")

@@ -36,13 +36,13 @@ from .errors import InputError
 from .generate import (
     STATE_FILE,
     Job,
-    _limit_threads,
-    _renderer,
     capture_item,
     check_output_folder,
     import_ray,
     item_id,
+    limit_threads,
     prepare_folder,
+    renderer_for,
     run_tasks,
     sample_item_scene,
     write_capture,
@@ -181,14 +181,14 @@ class SweepTask:
 
 def make_sweep_scene(task: SweepTask, renderer: RenderBackend | None = None) -> dict[str, Any]:
     """All values of one scene: one render (ISO / exposure) or one per value."""
-    _limit_threads(task.threads)
+    limit_threads(task.threads)
     job, spec = task.job, task.spec
     iid = item_id(task.index)
     writers = {v: DatasetWriter(Path(task.out_dir) / value_dir(spec.param, v)) for v in spec.values}
     missing = [v for v in spec.values if not writers[v].is_complete(iid)]
     if not missing:
         return {"id": iid, "renders": 0, "written": 0}
-    r = _renderer(renderer, job.scene_config)
+    r = renderer_for(renderer, job.scene_config)
     _, scene = sample_item_scene(job, task.index)
     base = base_settings(spec, job, scene)
     settings = {v: value_settings(spec, base, v) for v in missing}
@@ -252,7 +252,7 @@ def sweep(job: Job, spec: SweepSpec, out_dir: str | os.PathLike, scenes: int, *,
     if workers > 1 or ray_address is not None:
         threads = max(1, (os.cpu_count() or 1) // max(workers, 1))
     if renderer is None and todo and workers <= 1 and ray_address is None:
-        renderer = _renderer(None, job.scene_config)
+        renderer = renderer_for(None, job.scene_config)
     tasks = [SweepTask(job=job, spec=spec, out_dir=str(out), index=i, threads=threads)
              for i in todo]
     report = run_tasks(make_sweep_scene, tasks, [ids[i] for i in todo], workers=workers,

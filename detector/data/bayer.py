@@ -50,7 +50,7 @@ def rggb_crop(pattern: str, crop: Sequence[int] = PAPER_CROP,
     ((6, 6, 16, 18), (6, 6, 17, 17), (7, 5, 17, 17))
     """
     dr, dc = red_offset(pattern)
-    top, bottom, left, right = _check_crop(crop)
+    top, bottom, left, right = check_crop(crop)
     if top % 2 or left % 2:
         raise ValueError(f"crop {tuple(crop)} breaks the 2 x 2 Bayer phase: the rows dropped at "
                          "the top and the columns dropped at the left must be even")
@@ -70,7 +70,7 @@ def rggb_crop(pattern: str, crop: Sequence[int] = PAPER_CROP,
     return top, bottom, left, right
 
 
-def _check_crop(crop: Sequence[int]) -> tuple[int, int, int, int]:
+def check_crop(crop: Sequence[int]) -> tuple[int, int, int, int]:
     try:
         vals = tuple(int(v) for v in crop)
         ok = len(vals) == 4 and all(int(v) == v for v in crop)
@@ -82,7 +82,7 @@ def _check_crop(crop: Sequence[int]) -> tuple[int, int, int, int]:
     return vals  # type: ignore[return-value]
 
 
-def _check_factor(factor: int) -> int:
+def check_factor(factor: int) -> int:
     if isinstance(factor, bool) or not isinstance(factor, (int, np.integer)) or factor < 2 \
             or factor % 2:
         raise ValueError(f"factor must be an even integer >= 2 (each D x D quadrant must hold "
@@ -117,7 +117,7 @@ def downsample_bayer(mosaic: np.ndarray, pattern: CFAPattern = "RGGB", factor: i
     [[1.0, 2.0, 1.0, 2.0], [2.0, 3.0, 2.0, 3.0]]
     """
     mosaic = np.asarray(mosaic)
-    factor = _check_factor(factor)
+    factor = check_factor(factor)
     if mosaic.ndim != 2:
         raise ValueError(f"mosaic must be H x W, got shape {mosaic.shape}")
     if not (np.issubdtype(mosaic.dtype, np.integer) or np.issubdtype(mosaic.dtype, np.floating)):
@@ -171,7 +171,7 @@ def downsample_bayer_loop(mosaic: np.ndarray, pattern: CFAPattern = "RGGB", fact
     Slow (one Python iteration per photosite); for tests and benchmarks only.
     """
     mosaic = np.asarray(mosaic)
-    factor = _check_factor(factor)
+    factor = check_factor(factor)
     top, bottom, left, right = rggb_crop(pattern, crop)
     H, W = mosaic.shape
     hc, wc = H - top - bottom, W - left - right

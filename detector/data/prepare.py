@@ -291,11 +291,11 @@ def prepare_pascalraw(root: str | os.PathLike, out: str | os.PathLike, *,
     """
     from tqdm import tqdm
 
-    from .bayer import _check_crop, _check_factor
+    from .bayer import check_crop, check_factor
 
     try:
-        factor = _check_factor(factor)
-        crop = _check_crop(crop)
+        factor = check_factor(factor)
+        crop = check_crop(crop)
     except ValueError as exc:
         raise InputError(str(exc)) from None
     if workers < 1:
