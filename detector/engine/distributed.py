@@ -197,7 +197,7 @@ def shutdown(ctx: DistContext) -> None:
 
 
 @contextlib.contextmanager
-def joined(ctx: DistContext, device, batch: int | None = None):
+def joined(ctx: DistContext, device):
     """The process group for the block: joined on entry (:func:`init_distributed`) and left on
     exit, unless the caller already joined it (then the caller leaves it). A command that
     trains several runs (``detector experiment``) holds it across them; each run's
@@ -206,7 +206,7 @@ def joined(ctx: DistContext, device, batch: int | None = None):
     import torch.distributed as dist
 
     owned = ctx.enabled and not dist.is_initialized()
-    device = init_distributed(ctx, device, ctx.world_size if batch is None else batch)
+    device = init_distributed(ctx, device, ctx.world_size)
     try:
         yield device
     finally:

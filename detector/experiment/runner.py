@@ -290,10 +290,7 @@ def experiment_job(runtime: Runtime):
     from ..engine.distributed import context_from_env, joined
 
     ctx = context_from_env()
-    if not ctx.enabled:
-        yield ctx
-        return
-    with joined(ctx, resolve_device(runtime.device)):
+    with joined(ctx, resolve_device(runtime.device)):  # one process: joins nothing
         yield ctx
 
 
@@ -400,7 +397,7 @@ def evaluate_checkpoint(checkpoint: Path, data: Sequence[str], eval_dir: Path, *
     from ..data.spec import build_dataset
     from ..device import resolve_device
     from ..engine.distributed import context_from_env, gathered_inference, on_main
-    from ..engine.evaluate import evaluate_model, score_detections
+    from ..engine.evaluate import score_detections
 
     ctx = context_from_env()
     kept = on_main(ctx, evaluation_done, eval_dir, checkpoint, data)
@@ -417,9 +414,7 @@ def evaluate_checkpoint(checkpoint: Path, data: Sequence[str], eval_dir: Path, *
             "epoch": ckpt.get("epoch") if ckpt else None, "data": [str(s) for s in data],
             "mix": mix}
     info.update(extra or {})
-    if not ctx.enabled:
-        return evaluate_model(model, dataset, out_dir=eval_dir, device=device, batch_size=batch,
-                              workers=runtime.workers, progress=runtime.progress, extra=info)
+    # one process: plain inference; torchrun: each rank's share, gathered on rank 0
     found = gathered_inference(model, dataset, ctx, device=device, batch_size=batch,
                                workers=runtime.workers, progress=runtime.progress and ctx.is_main)
     return on_main(ctx, lambda: score_detections(*found, out_dir=eval_dir, extra=info))
