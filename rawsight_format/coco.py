@@ -26,20 +26,29 @@ from .voc import VocAnnotation
 
 
 def coco_dataset(ids: Sequence[str], annotations: Mapping[str, VocAnnotation],
-                 file_names: Mapping[str, str]) -> dict[str, Any]:
+                 file_names: Mapping[str, str],
+                 segmentations: Mapping[str, Sequence[dict] | None] | None = None
+                 ) -> dict[str, Any]:
     """The ``coco.json`` dict of the items ``ids`` (in manifest order).
 
     ``annotations``: each id's VOC annotation; ``file_names``: each id's image file
-    relative to the dataset folder (``rgb/ID.png``, or the raw file when there is none).
+    relative to the dataset folder (``rgb/ID.png``, or the raw file when there is none);
+    ``segmentations``: per id, None or one COCO RLE per annotation object (in order),
+    written as the objects' ``segmentation`` (``area`` stays the box area, so COCO's
+    small / medium / large ranges do not depend on whether a dataset has masks).
     """
+    segmentations = segmentations or {}
     images, coco_annotations = [], []
     next_annotation_id = 1
     for image_id, item_id in enumerate(ids, start=1):
         ann = annotations[item_id]
+        rles = segmentations.get(item_id)
+        if rles is not None and len(rles) != len(ann.objects):
+            raise ValueError(f"{item_id}: {len(rles)} masks for {len(ann.objects)} objects")
         images.append({"id": image_id, "file_name": file_names[item_id],
                        "width": int(ann.width), "height": int(ann.height),
                        "rawsight_id": item_id})
-        for obj in ann.objects:
+        for k, obj in enumerate(ann.objects):
             x1, y1, x2, y2 = (float(v) for v in obj.box)
             w, h = x2 - x1, y2 - y1
             entry = {"id": next_annotation_id, "image_id": image_id,
@@ -48,6 +57,8 @@ def coco_dataset(ids: Sequence[str], annotations: Mapping[str, VocAnnotation],
                      "truncated": int(bool(obj.truncated)), "occluded": int(bool(obj.occluded))}
             if obj.difficult:
                 entry["ignore"] = 1
+            if rles is not None:
+                entry["segmentation"] = rles[k]
             coco_annotations.append(entry)
             next_annotation_id += 1
     categories = [{"id": cid, "name": name, "supercategory": SUPERCATEGORIES[name]}

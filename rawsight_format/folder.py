@@ -1,12 +1,13 @@
 """One canonical dataset folder: item paths, the commit order, the index files.
 
 Layout (``docs/dataset-format.md``): ``raw/ID.dng`` or ``raw/ID.npy``, ``rgb/ID.png``,
+``masks/ID.png`` (optional instance ids, :mod:`rawsight_format.masks`),
 ``annotations/ID.xml``, ``meta/ID.json``, ``coco.json``, ``splits/NAME.txt``,
 ``manifest.json``.
 
 Atomicity. Every file is written under a temporary name and renamed into place
 (:mod:`rawsight_format.atomic`). One item's files are committed in a fixed order, raw, rgb,
-annotation, then ``meta/ID.json``: an item counts as present only when its meta file exists
+mask, annotation, then ``meta/ID.json``: an item counts as present only when its meta file exists
 (and every file it names), so raw and labels of one item appear together or not at all for
 every reader that goes by the meta files or by ``manifest.json`` (written last, after all
 items). :meth:`DatasetFolder.remove_partial` deletes the files of an uncommitted item and
@@ -33,10 +34,11 @@ from .coco import coco_dataset
 from .errors import InputError
 from .jsonio import json_bytes, read_json, write_json
 from .manifest import build_manifest, split_ids, write_id_list
+from .masks import object_rle, read_mask
 from .schema import CATEGORIES, check_id, inside
 from .voc import VocAnnotation, read_voc, voc_xml
 
-SUBDIRS = ("raw", "rgb", "annotations", "meta", "splits")
+SUBDIRS = ("raw", "rgb", "masks", "annotations", "meta", "splits")
 INDEX_FILES = ("coco.json", "manifest.json")
 RAW_SUFFIXES = (".dng", ".npy")
 
@@ -106,6 +108,25 @@ def item_files(root: Path, meta: Mapping[str, Any], item_id: str, where: str
     return raw_path, (inside(root, rgb_rel, where) if rgb_rel is not None else None)
 
 
+def mask_path(root: Path, meta: Mapping[str, Any], where: str) -> Path | None:
+    """The item's ``masks/ID.png`` inside ``root``, or None when it has no mask (older
+    datasets, prepared real data)."""
+    rel = meta.get("mask_file")
+    return inside(Path(root), rel, where) if rel is not None else None
+
+
+def item_segmentations(root: Path, meta: Mapping[str, Any], where: str) -> list | None:
+    """COCO RLE of each object of ``meta["objects"]`` (in order) from the item's mask, or
+    None when the item has no mask or its objects carry no ids."""
+    path = mask_path(root, meta, where)
+    objects = meta.get("objects")
+    if path is None or not isinstance(objects, list) or not all(
+            isinstance(o, dict) and isinstance(o.get("id"), int) for o in objects):
+        return None
+    mask = read_mask(path, meta["width"], meta["height"])
+    return [object_rle(mask, o["id"]) for o in objects]
+
+
 def read_item_meta(root: str | os.PathLike, item_id: str) -> tuple[dict, Path, Path | None]:
     """``meta/ID.json`` of one item, checked, with its raw and rgb paths (the reader's view)."""
     root = Path(root)
@@ -132,6 +153,7 @@ class DatasetFolder:
         return {
             "raw": self.root / "raw" / f"{item_id}{self.raw_suffix}",
             "rgb": self.root / "rgb" / f"{item_id}.png",
+            "mask": self.root / "masks" / f"{item_id}.png",
             "annotation": self.root / "annotations" / f"{item_id}.xml",
             "meta": self.root / "meta" / f"{item_id}.json",
         }
@@ -142,12 +164,14 @@ class DatasetFolder:
 
     # -- one item -----------------------------------------------------------------------
     def commit_item(self, item_id: str, *, meta: Mapping[str, Any], annotation: VocAnnotation,
-                    raw: bytes | RawWriter, rgb_png: bytes | None = None) -> dict[str, Any]:
-        """Write one item: raw, rgb (or remove a stale one), annotation, then ``meta``.
+                    raw: bytes | RawWriter, rgb_png: bytes | None = None,
+                    mask_png: bytes | None = None) -> dict[str, Any]:
+        """Write one item: raw, rgb, mask (or remove stale ones), annotation, then ``meta``.
 
         ``meta`` holds the item's keys (``width``, ``height``, ``cfa_pattern``, levels,
-        ``camera``, ``source``, ...); ``id``, ``raw_file``, ``rgb_file`` and
-        ``annotation_file`` are filled in here. ``raw``: the file's bytes, or a function
+        ``camera``, ``source``, ...); ``id``, ``raw_file``, ``rgb_file``, ``mask_file``
+        (only when there is a mask) and ``annotation_file`` are filled in here. ``mask_png``:
+        :func:`rawsight_format.masks.mask_png_bytes` of the instance ids. ``raw``: the file's bytes, or a function
         that writes it atomically to the path it is given. Everything is checked and encoded
         before the first file is written. Returns the meta record written.
         """
@@ -159,6 +183,8 @@ class DatasetFolder:
             "rgb_file": f"rgb/{item_id}.png" if rgb_png is not None else None,
             "annotation_file": f"annotations/{item_id}.xml",
         })
+        if mask_png is not None:
+            record["mask_file"] = f"masks/{item_id}.png"
         check_meta(record, item_id, f"{item_id}: meta")
         if (annotation.width, annotation.height) != (record["width"], record["height"]):
             raise InputError(f"{item_id}: the annotation's {annotation.width} x "
@@ -175,6 +201,10 @@ class DatasetFolder:
             atomic.atomic_write_bytes(p["rgb"], rgb_png)
         elif p["rgb"].exists():
             p["rgb"].unlink()
+        if mask_png is not None:
+            atomic.atomic_write_bytes(p["mask"], mask_png)
+        elif p["mask"].exists():
+            p["mask"].unlink()
         atomic.atomic_write_bytes(p["annotation"], xml)
         atomic.atomic_write_bytes(p["meta"], meta_data)  # the commit
         return record
@@ -190,7 +220,7 @@ class DatasetFolder:
             return None
         if not p["annotation"].is_file():
             return None
-        for key in ("raw_file", "rgb_file"):
+        for key in ("raw_file", "rgb_file", "mask_file"):
             rel = meta.get(key)
             if rel is None:
                 continue
@@ -239,16 +269,17 @@ class DatasetFolder:
         must be committed; its annotation is read back, so ``coco.json`` always agrees
         with ``annotations/``.
         """
-        annotations, file_names = {}, {}
+        annotations, file_names, segmentations = {}, {}, {}
         for item_id in ids:
             meta = self.read_meta(item_id)
             if meta is None:
                 raise InputError(f"{self.root}: item {item_id} is missing or incomplete")
             annotations[item_id] = read_voc(self.paths(item_id)["annotation"])
             file_names[item_id] = meta.get("rgb_file") or meta["raw_file"]
+            segmentations[item_id] = item_segmentations(self.root, meta, f"{item_id}: meta")
         if splits is None:
             splits = split_ids(ids, seed, groups=groups)
-        coco = coco_dataset(ids, annotations, file_names)
+        coco = coco_dataset(ids, annotations, file_names, segmentations)
         per_category = {name: 0 for name in CATEGORIES.values()}
         for ann in coco["annotations"]:
             per_category[CATEGORIES[ann["category_id"]]] += 1

@@ -20,7 +20,7 @@ import numpy as np
 from .atomic import atomic_write_bytes
 from .errors import InputError
 from .jsonio import read_json
-from .schema import CATEGORIES, FORMAT, FORMAT_VERSION, check_id
+from .schema import CATEGORIES, FORMAT, FORMAT_VERSION, READABLE_FORMAT_VERSIONS, check_id
 from .version import rawsight_version
 
 #: Share of the scenes in the ``test`` split.
@@ -92,9 +92,10 @@ def read_manifest(root: str | os.PathLike) -> dict:
         raise InputError(f"{path}: the manifest must be a JSON object")
     if m.get("format") != FORMAT:
         raise InputError(f"{path}: format is {m.get('format')!r}, expected {FORMAT!r}")
-    if m.get("format_version") != FORMAT_VERSION:
+    if m.get("format_version") not in READABLE_FORMAT_VERSIONS:
         raise InputError(f"{path}: format_version {m.get('format_version')!r} is not supported "
-                         f"(this reader knows version {FORMAT_VERSION})")
+                         f"(this reader knows versions "
+                         f"{', '.join(map(str, READABLE_FORMAT_VERSIONS))})")
     ids = m.get("ids")
     if not isinstance(ids, list):
         raise InputError(f"{path}: 'ids' must be a list of item ids")

@@ -9,8 +9,11 @@ from typing import Any
 from .errors import InputError
 
 FORMAT = "rawsight-dataset"
-#: Version of the canonical format written here; readers accept exactly this version.
-FORMAT_VERSION = 1
+#: Version of the canonical format written here. 2 added the optional instance masks
+#: (``masks/ID.png``, ``mask_file`` in meta, COCO ``segmentation``).
+FORMAT_VERSION = 2
+#: The versions readers accept (a version-1 dataset is a version-2 one without masks).
+READABLE_FORMAT_VERSIONS = (1, 2)
 
 #: Stable category ids (0 is background in the models).
 CATEGORIES: dict[int, str] = {1: "car", 2: "person", 3: "bicycle"}

@@ -21,6 +21,7 @@ import numpy as np
 
 from rawsight_format.camera import CameraSettings
 from rawsight_format.folder import DatasetFolder, png_bytes
+from rawsight_format.masks import instance_mask, mask_png_bytes
 from rawsight_format.schema import CATEGORY_IDS, check_id
 from rawsight_format.voc import VocAnnotation, VocObject
 
@@ -94,15 +95,18 @@ class DatasetWriter(DatasetFolder):
     def write_item(self, item_id: str, *, mosaic: np.ndarray, cfa_pattern: str,
                    black_level: int, white_level: int, camera: Mapping[str, float],
                    objects: Sequence[Mapping[str, Any]], meta: Mapping[str, Any],
-                   rgb: np.ndarray | None = None, make: str = "rawsight",
+                   rgb: np.ndarray | None = None, instances: np.ndarray | None = None,
+                   make: str = "rawsight",
                    model: str = "synthetic", color_matrix: Sequence[float] | None = None,
                    as_shot_neutral: Sequence[float] = (1.0, 1.0, 1.0),
                    unique_camera_model: str | None = None,
                    noise_profile: Sequence[float] | None = None) -> dict[str, Any]:
-        """Write one item: DNG, PNG, VOC XML, then (commit) ``meta/ID.json``.
+        """Write one item: DNG, PNG, mask, VOC XML, then (commit) ``meta/ID.json``.
 
         ``mosaic``: ``H x W`` uint16 RGGB DN (black level included). ``objects``: renderer
-        labels (see :func:`normalise_object`). ``meta``: extra keys for the meta file
+        labels (see :func:`normalise_object`). ``instances``: the render's ``H x W`` object
+        ids; written as ``masks/ID.png`` with every id that is not one of ``objects`` set to
+        0 (:func:`rawsight_format.masks.instance_mask`). ``meta``: extra keys for the meta file
         (scene, sensor, seed, software, ...); the format's own keys are filled in here.
         Returns the meta dict written.
         """
@@ -118,6 +122,11 @@ class DatasetWriter(DatasetFolder):
         objs = [normalise_object(o, w, h, f"{item_id}") for o in objects]
         if rgb is not None and np.asarray(rgb).shape[:2] != (h, w):
             raise InputError(f"{item_id}: the RGB rendition must match the mosaic's {h} x {w}")
+        mask_png = None
+        if instances is not None:
+            if np.shape(instances) != (h, w):
+                raise InputError(f"{item_id}: the instance ids must match the mosaic's {h} x {w}")
+            mask_png = mask_png_bytes(instance_mask(instances, [o["id"] for o in objs]))
         cam = CameraSettings.from_mapping(camera, f"{item_id}: camera").to_dict()
         record = dict(meta)
         record.update({
@@ -138,4 +147,5 @@ class DatasetWriter(DatasetFolder):
                       unique_camera_model=unique_camera_model, noise_profile=noise_profile)
 
         return self.commit_item(item_id, meta=record, annotation=voc_annotation(item_id, w, h, objs),
-                                raw=write_raw, rgb_png=png_bytes(rgb) if rgb is not None else None)
+                                raw=write_raw, rgb_png=png_bytes(rgb) if rgb is not None else None,
+                                mask_png=mask_png)

@@ -232,6 +232,7 @@ class Capture:
     radiance: np.ndarray
     labels: list
     stats: dict
+    instances: np.ndarray | None = None  # H x W uint16 object ids (the render's)
 
 
 def sample_item_scene(job: Job, index: int):
@@ -278,7 +279,8 @@ def capture_item(job: Job, index: int, renderer: RenderBackend, *, camera_change
         job.width, job.height, f"item {item_id(index)}: the renderer")
     radiance = np.asarray(result.radiance)
     return Capture(index=index, seed=seed, scene=scene, exposure=choice, radiance=radiance,
-                   labels=list(result.labels), stats=dict(result.stats or {}))
+                   labels=list(result.labels), stats=dict(result.stats or {}),
+                   instances=np.asarray(result.instances))
 
 
 def camera_intrinsics(scene, width: int, height: int) -> dict[str, Any]:
@@ -355,7 +357,8 @@ def write_capture(job: Job, capture: Capture, writer: DatasetWriter, out_id: str
     return writer.write_item(out_id, mosaic=frame.mosaic, cfa_pattern="RGGB",
                              black_level=frame.black_level, white_level=frame.white_level,
                              camera=settings.to_dict(), objects=capture.labels, meta=meta,
-                             rgb=rgb, **dng_identity(profile), noise_profile=nprof,
+                             rgb=rgb, instances=capture.instances,
+                             **dng_identity(profile), noise_profile=nprof,
                              color_matrix=profile.color_matrix,
                              as_shot_neutral=profile.as_shot_neutral)
 

@@ -61,7 +61,7 @@ def test_layout_manifest_and_meta_follow_the_format(dataset):
         assert all(p.suffix == f".{ext}" for p in (root / sub).iterdir())
     m = read_manifest(root)
     assert (m["format"], m["format_version"], m["source"], m["count"], m["ids"], m["seed"]) == \
-        ("rawsight-dataset", 1, "synth", 5, ids, 3)
+        ("rawsight-dataset", 2, "synth", 5, ids, 3)
     assert m["categories"] == {"1": "car", "2": "person", "3": "bicycle"}
     meta = json.loads((root / "meta" / "000001.json").read_text())
     assert meta["raw_file"] == "raw/000001.dng" and meta["rgb_file"] == "rgb/000001.png"
@@ -131,8 +131,11 @@ def test_same_item_same_bytes(tmp_path):
     a, b = DatasetWriter(tmp_path / "a"), DatasetWriter(tmp_path / "b")
     write(a, 3)
     write(b, 3)
-    for key, path in a.paths("000003").items():
-        assert path.read_bytes() == b.paths("000003")[key].read_bytes(), key
+    written = [key for key, path in a.paths("000003").items() if path.exists()]
+    assert written == [key for key, path in b.paths("000003").items() if path.exists()]
+    assert {"raw", "rgb", "annotation", "meta"} <= set(written)
+    for key in written:
+        assert a.paths("000003")[key].read_bytes() == b.paths("000003")[key].read_bytes(), key
 
 
 def test_an_interrupted_item_is_not_committed_and_is_cleaned(tmp_path, monkeypatch):

@@ -152,6 +152,75 @@ def test_synth_and_the_fixtures_write_the_same_format(tmp_path):
     assert {c["id"]: c["name"] for c in cb["categories"]} == CATEGORIES
 
 
+def _write_masked(writer, instances, objects):
+    return writer.write_item("000000", mosaic=np.full((24, 32), 100, np.uint16),
+                             cfa_pattern="RGGB", black_level=64, white_level=4095, meta={},
+                             camera={"iso": 100, "exposure_time_s": "1/100", "f_number": 8,
+                                     "focal_length_mm": 35},
+                             objects=objects, instances=instances)
+
+
+def test_masks_are_part_of_an_item(tmp_path):
+    """An item's mask is committed with it, counts for completeness, is removed with a
+    partial item, and an item rewritten without a mask loses the stale one."""
+    from rawsight_format.masks import read_mask
+    from synth.dataset import DatasetWriter
+
+    writer = DatasetWriter(tmp_path / "d")
+    ids = np.zeros((24, 32), np.uint16)
+    ids[2:6, 4:10] = 7   # the labelled object
+    ids[10:12, 0:3] = 9  # an unlabelled one: not in the mask
+    car = {"id": 7, "class": "car", "box": [4, 2, 10, 6], "visible_pixels": 24}
+    meta = _write_masked(writer, ids, [car])
+    assert meta["mask_file"] == "masks/000000.png"
+    mask = read_mask(writer.root / "masks" / "000000.png", 32, 24)
+    assert (mask == 7).sum() == 24 and not (mask == 9).any()
+    writer.finalize(["000000"], config={}, seed=0)
+    ann = json.loads((writer.root / "coco.json").read_text())["annotations"][0]
+    assert ann["segmentation"]["size"] == [24, 32] and ann["area"] == 24.0
+    (writer.root / "masks" / "000000.png").unlink()
+    assert not writer.is_complete("000000")          # the meta names a missing mask
+    _write_masked(writer, ids, [car])
+    (writer.root / "meta" / "000000.json").unlink()    # as if killed before the commit
+    assert writer.root / "masks" / "000000.png" in writer.remove_partial("000000")
+    assert not list((writer.root / "masks").glob("*.png"))
+    _write_masked(writer, ids, [car])
+    meta = _write_masked(writer, None, [car])           # rewritten without a mask
+    assert "mask_file" not in meta and not list((writer.root / "masks").glob("*.png"))
+    writer.finalize(["000000"], config={}, seed=0)
+    assert "segmentation" not in json.loads((writer.root / "coco.json").read_text())["annotations"][0]
+    with pytest.raises(InputError, match="must match the mosaic"):
+        _write_masked(writer, ids[:10], [car])
+
+
+def test_bad_mask_files_are_one_sentence(tmp_path):
+    from rawsight_format.masks import mask_png_bytes, read_mask
+
+    (tmp_path / "junk.png").write_bytes(b"not a png")
+    with pytest.raises(InputError, match="junk.png: not a readable PNG mask"):
+        read_mask(tmp_path / "junk.png", 32, 24)
+    (tmp_path / "small.png").write_bytes(mask_png_bytes(np.zeros((4, 4), np.uint16)))
+    with pytest.raises(InputError, match="small.png: the mask is 4 x 4, the item 32 x 24"):
+        read_mask(tmp_path / "small.png", 32, 24)
+    with pytest.raises(InputError, match="no such mask file"):
+        read_mask(tmp_path / "absent.png", 32, 24)
+
+
+def test_version_1_datasets_still_read(tmp_path):
+    """Format 2 added optional masks; a version-1 dataset (the committed fixture) reads."""
+    from rawsight_format.manifest import read_manifest
+
+    fixture = Path(__file__).resolve().parents[1] / "datasets" / "fixtures" / "synth8"
+    assert json.loads((fixture / "manifest.json").read_text())["format_version"] == 1
+    assert len(read_manifest(fixture)["ids"]) == 8
+    bad = tmp_path / "v9"
+    bad.mkdir()
+    doc = json.loads((fixture / "manifest.json").read_text())
+    (bad / "manifest.json").write_text(json.dumps({**doc, "format_version": 9}))
+    with pytest.raises(InputError, match="format_version 9 is not supported"):
+        read_manifest(bad)
+
+
 # --------------------------------------------------------------------------- one writer
 
 def calls_and_imports(path: Path):

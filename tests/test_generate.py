@@ -255,3 +255,27 @@ def test_ray_missing_says_how_to_install(monkeypatch):
 
     with pytest.raises(InputError, match=r"pip install 'rawsight\[distributed\]'"):
         import_ray()
+
+
+def test_masks_agree_with_the_boxes_and_coco(clean):
+    """masks/ID.png holds each labelled object's visible pixels under its meta id: the
+    mask's pixel count is the label's visible_pixels, its bounding box the label's box, and
+    coco.json's RLE decodes to the same pixels."""
+    from rawsight_format.masks import decode_rle, read_mask
+
+    coco = json.loads((clean / "coco.json").read_text())
+    by_image = {}
+    for ann in coco["annotations"]:
+        by_image.setdefault(ann["image_id"], []).append(ann)
+    checked = 0
+    for image in coco["images"]:
+        meta = json.loads((clean / "meta" / f"{image['rawsight_id']}.json").read_text())
+        mask = read_mask(clean / meta["mask_file"], meta["width"], meta["height"])
+        assert set(np.unique(mask).tolist()) <= {0} | {o["id"] for o in meta["objects"]}
+        for obj, ann in zip(meta["objects"], by_image.get(image["id"], []), strict=True):
+            ys, xs = np.nonzero(mask == obj["id"])
+            assert len(xs) == obj["visible_pixels"] > 0
+            assert [xs.min(), ys.min(), xs.max() + 1, ys.max() + 1] == obj["box"]
+            assert np.array_equal(decode_rle(ann["segmentation"]), (mask == obj["id"]))
+            checked += 1
+    assert checked >= 2, "the fixture has too few objects to check masks on"
