@@ -8,14 +8,14 @@ STAMP   := $(VENV)/.rawsight-installed
 EXTRAS  ?= dev,distributed,onnx
 DEMO    ?= datasets/demo
 
-.PHONY: setup llvm demo test bench clean help
+.PHONY: setup llvm chromium demo test bench clean help
 
 help:
 	@echo "make demo   set up, then run the pipeline on built-in defaults"
 	@echo "make test   set up, then run the test suite"
 	@echo "make bench  set up, then run the benchmarks in benchmarks/"
 
-setup: $(STAMP) llvm
+setup: $(STAMP) llvm chromium
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -37,8 +37,25 @@ llvm: $(STAMP)
 	  echo "      going on with Mitsuba's scalar_rgb variant"; \
 	fi
 
+# The browser test of `detector view` (tests/test_view.py) drives Debian's chromium through
+# chromium-driver (Selenium); a browser download at run time is not possible. Install them
+# when we are root and apt is there; otherwise say how (the test then skips, or fails
+# under CI=true).
+chromium:
+	@if command -v chromium >/dev/null 2>&1 && command -v chromedriver >/dev/null 2>&1; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  echo "installing Debian's chromium and chromium-driver for detector view's browser test"; \
+	  (apt-get install -y -qq chromium chromium-driver >/dev/null 2>&1 || \
+	   (apt-get update -qq >/dev/null 2>&1 && \
+	    apt-get install -y -qq chromium chromium-driver >/dev/null 2>&1)) || \
+	  echo "could not install chromium; detector view's browser test will not run"; \
+	else \
+	  echo "note: 'sudo apt-get install chromium chromium-driver' runs detector view's browser test"; \
+	fi
+
 # The whole pipeline on a small default: render one scene, generate a small raw dataset,
-# train a CPU-sized raw-cam detector for a few epochs, evaluate it, draw its detections.
+# train a CPU-sized raw-cam detector for a few epochs, evaluate it, draw its detections,
+# and write a page to look at the dataset and the detections.
 # Resumable: a second run reuses the dataset and the trained run.
 DEMO_RUN ?= runs/demo
 DEMO_GEN ?= --n 16 --captures-per-scene 2 --width 300 --height 200 --spp 16 --seed 0
@@ -56,12 +73,14 @@ demo: setup
 	    --out $(DEMO_RUN)/eval
 	$(VENV)/bin/detector predict --checkpoint $(DEMO_RUN)/best.pt $(DEMO)#test \
 	    --out $(DEMO_RUN)/predictions --score-thresh 0.3
+	$(VENV)/bin/detector view $(DEMO) --predictions $(DEMO_RUN) --out $(DEMO_RUN)/view --quiet
 	@echo
 	@echo "demo done. Pictures to look at:"
 	@echo "  rendered scene with its labels:   $(DEMO)-render/preview.png"
 	@echo "  dataset statistics:               $(DEMO)/stats.png"
 	@echo "  precision-recall curves:          $(DEMO_RUN)/eval/precision_recall.png"
 	@echo "  detections drawn on test images:  $(DEMO_RUN)/predictions/*.png"
+	@echo "  dataset and detections, one page: $(DEMO_RUN)/view/index.html"
 
 test: setup
 	$(PY) -m pytest -q

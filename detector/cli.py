@@ -25,6 +25,7 @@ COMMAND_MODULES = (
     "detector.commands.predict",
     "detector.commands.export",
     "detector.commands.experiment",
+    "detector.commands.view",
 )
 
 

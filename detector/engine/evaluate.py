@@ -277,6 +277,76 @@ def evaluate_detections(ground_truth: Sequence[Mapping[str, Any]],
     return result
 
 
+def match_detections(ground_truth: Sequence[Mapping[str, Any]],
+                     detections: Sequence[Mapping[str, Any]], *, iou_threshold: float = 0.5,
+                     categories: Mapping[int, str] = CATEGORIES) -> list[dict[str, list]]:
+    """Which detection is a true or false positive, and which box is missed, at one IoU.
+
+    The matching is pycocotools' (the run behind the APs of :func:`evaluate_detections`,
+    same inputs, VOC difficult boxes as in the module doc): per class, detections by
+    decreasing score each take the free box of highest IoU >= ``iou_threshold`` (one of
+    0.50, 0.55, ..., 0.95), a real box before a difficult one, at most 100 per class and
+    image. Returns one dict per image (the input order): ``"detections"``: per detection
+    ``{"status": "tp" | "fp" | "difficult" (took a difficult box: counts neither way) |
+    "unscored" (beyond 100 per class), "match": index of the box it took or None}``;
+    ``"ground_truth"``: per box ``{"status": "matched" | "missed" | "difficult", "match":
+    index of the detection that took it or None}``.
+
+    >>> gt = [{"image_id": 1, "boxes": [[0, 0, 10, 10], [20, 0, 30, 10]], "labels": [1, 1],
+    ...        "iscrowd": [0, 0]}]
+    >>> dt = [{"boxes": [[1, 0, 10, 10], [40, 0, 50, 10]], "labels": [1, 1],
+    ...        "scores": [0.9, 0.8]}]
+    >>> m = match_detections(gt, dt)[0]
+    >>> [d["status"] for d in m["detections"]], [g["status"] for g in m["ground_truth"]]
+    (['tp', 'fp'], ['matched', 'missed'])
+    """
+    if len(ground_truth) != len(detections):
+        raise ValueError(f"{len(ground_truth)} ground-truth images but {len(detections)} "
+                         "detection lists")
+    gt_dict = _coco_gt(ground_truth, categories)
+    dt_list = _coco_dt(ground_truth, detections)
+    ev = _run_cocoeval(gt_dict, dt_list)
+    hits = np.flatnonzero(np.isclose(ev.params.iouThrs, iou_threshold))
+    if not hits.size:
+        raise InputError(f"IoU threshold {iou_threshold} is not one of pycocotools' "
+                         f"{', '.join(f'{t:.2f}' for t in ev.params.iouThrs)}")
+    t = int(hits[0])
+    where: dict[int, tuple[int, int]] = {}  # annotation id -> (image index, position)
+    row = {int(g["image_id"]): k for k, g in enumerate(ground_truth)}
+    out: list[dict[str, list]] = [{"detections": [], "ground_truth": []} for _ in ground_truth]
+    for a in gt_dict["annotations"]:
+        k = row[a["image_id"]]
+        where[a["id"]] = (k, len(out[k]["ground_truth"]))
+        out[k]["ground_truth"].append({"status": "difficult" if a["difficult"] else "missed",
+                                       "match": None})
+    dt_where: dict[int, tuple[int, int]] = {}
+    for d in dt_list:
+        k = row[d["image_id"]]
+        dt_where[d["id"]] = (k, len(out[k]["detections"]))
+        out[k]["detections"].append({"status": "unscored", "match": None})
+    a_all = ev.params.areaRngLbl.index("all")
+    n_area, n_img = len(ev.params.areaRng), len(ev.params.imgIds)
+    for c in range(len(ev.params.catIds)):
+        for i in range(n_img):
+            e = ev.evalImgs[(c * n_area + a_all) * n_img + i]
+            if e is None:
+                continue
+            for j, did in enumerate(e["dtIds"]):
+                k, pos = dt_where[did]
+                gid = int(e["dtMatches"][t, j])
+                d = out[k]["detections"][pos]
+                d["status"] = ("fp" if gid == 0 else
+                               "difficult" if e["dtIgnore"][t, j] else "tp")
+                if gid:
+                    gk, gpos = where[gid]
+                    d["match"] = gpos
+                    g = out[gk]["ground_truth"][gpos]
+                    g["match"] = pos
+                    if g["status"] == "missed":
+                        g["status"] = "matched"
+    return out
+
+
 def plot_precision_recall(ev, path: str | Path, *, categories: Mapping[int, str] = CATEGORIES,
                           title: str = "") -> Path:
     """Precision-recall curves at IoU 0.5 and 0.75 per class (pycocotools' interpolated
