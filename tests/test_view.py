@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fixtures_canonical import make_canonical_dataset
 from PIL import Image
 
 from detector.cli import main
 from detector.engine.evaluate import evaluate_detections, match_detections
-from fixtures_canonical import make_canonical_dataset
 from rawsight_format.folder import read_item_meta
 from rawsight_format.manifest import read_manifest
 from rawsight_format.voc import read_voc
@@ -30,7 +30,7 @@ CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 def page_data(index: Path) -> dict:
     """The JSON the page's script reads, parsed back out of index.html."""
     text = index.read_text(encoding="utf-8")
-    m = re.search(r'<script id="data" type="application/json">(.*?)</script>', text, re.S)
+    m = re.search(r'<script id="data" type="application/json">(.*?)</script>', text, re.DOTALL)
     assert m, "index.html holds no data script"
     return json.loads(m.group(1))
 
@@ -110,7 +110,7 @@ def test_match_detections_is_pycocotools_matching_at_iou_half():
 
 
 def test_page_data_statuses_counts_and_filters(viewed):
-    data, root = viewed["data"], viewed["root"]
+    data = viewed["data"]
     assert len(data["items"]) == 8 and data["problems"] == []
     for k, item in enumerate(data["items"]):
         real = [g for g in item["ground_truth"] if not g["difficult"]]
@@ -136,8 +136,12 @@ def test_page_data_statuses_counts_and_filters(viewed):
 
 
 def test_page_ap_equals_evaluate_detections_on_the_same_data(viewed):
-    from detector.view.collect import attach_predictions, coco_inputs, read_dataset, \
-        read_predictions
+    from detector.view.collect import (
+        attach_predictions,
+        coco_inputs,
+        read_dataset,
+        read_predictions,
+    )
 
     items, _ = read_dataset(viewed["root"])
     attach_predictions(items, read_predictions(viewed["out"].parent / "pred"))
@@ -197,6 +201,9 @@ def test_bad_inputs_are_one_sentence_and_the_rest_is_shown(tmp_path, capsys):
     pred = tmp_path / "pred"
     write_predict_output(root, pred)
     (pred / "000002.json").write_text("{not json")
+    record = json.loads((pred / "000003.json").read_text())
+    record["image_size"] = [20, 30]  # predicted on another size: its boxes would not line up
+    (pred / "000003.json").write_text(json.dumps(record))
     (root / "annotations" / "000001.xml").write_text("<annotation>")
     rc = main(["view", str(root), "--predictions", str(pred), "--out", str(tmp_path / "p"),
                "--quiet"])
@@ -207,7 +214,10 @@ def test_bad_inputs_are_one_sentence_and_the_rest_is_shown(tmp_path, capsys):
     assert "Traceback" not in err
     data = page_data(tmp_path / "p" / "index.html")
     assert [it["id"] for it in data["items"]] == ["000000", "000002", "000003"]
-    assert len(data["problems"]) == 3  # the two files, and 000001's record without its item
+    assert data["items"][2]["detections"] is None
+    assert any("000003.json: image_size [20, 30] differs from 000003's 40 x 60 mosaic" in p
+               for p in data["problems"])
+    assert len(data["problems"]) == 4  # 3 files, and 000001's record without its item
     assert any("000001.json: item 000001 is not among the items shown" in p
                for p in data["problems"])
     # a record of a raw file (no dataset item) and a folder that is no dataset
@@ -246,14 +256,19 @@ def test_same_inputs_same_bytes(viewed, tmp_path):
 
 def start_chromium(user_data_dir: Path):
     """Headless Debian chromium through chromium-driver; fails under CI=true when absent."""
-    if not (CHROMIUM and CHROMEDRIVER):
-        msg = ("detector view's browser test needs Debian's chromium and chromium-driver "
-               "(make setup installs them: apt-get install chromium chromium-driver)")
+    def missing(msg: str):
         if os.environ.get("CI", "").lower() == "true":
             pytest.fail(msg)
         pytest.skip(msg)
-    webdriver = pytest.importorskip("selenium.webdriver")
-    from selenium.webdriver.chrome.service import Service
+
+    if not (CHROMIUM and CHROMEDRIVER):
+        missing("detector view's browser test needs Debian's chromium and chromium-driver "
+                "(make setup installs them: apt-get install chromium chromium-driver)")
+    try:
+        from selenium import webdriver
+        from selenium.webdriver.chrome.service import Service
+    except ImportError:
+        missing("detector view's browser test needs selenium (pip install -e '.[dev]')")
 
     opts = webdriver.ChromeOptions()
     opts.binary_location = CHROMIUM
@@ -268,6 +283,7 @@ def visible_cards(driver) -> int:
     return len([c for c in driver.find_elements("css selector", ".card") if c.is_displayed()])
 
 
+@pytest.mark.timeout(180)
 def test_page_in_headless_chromium(viewed, tmp_path):
     from selenium.webdriver.support.ui import Select, WebDriverWait
 
