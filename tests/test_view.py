@@ -144,7 +144,7 @@ def test_page_ap_equals_evaluate_detections_on_the_same_data(viewed):
     )
 
     items, _ = read_dataset(viewed["root"])
-    attach_predictions(items, read_predictions(viewed["out"].parent / "pred"))
+    attach_predictions(items, read_predictions(viewed["out"].parent / "pred"), viewed["root"])
     gts, dets, _ = coco_inputs(items)
     want = evaluate_detections(gts, dets)
     rows = {r["name"]: r for r in viewed["data"]["metrics"]["rows"]}
@@ -226,6 +226,14 @@ def test_bad_inputs_are_one_sentence_and_the_rest_is_shown(tmp_path, capsys):
     assert main(["view", str(root), "--predictions", str(raw_record), "--out",
                  str(tmp_path / "q"), "--quiet"]) == 2
     assert "names no dataset item" in capsys.readouterr().err
+    # records of another dataset that has the same ids
+    other = make_canonical_dataset(tmp_path / "other", n=4, size=(40, 60), seed=5)
+    write_predict_output(other, tmp_path / "other-pred")
+    assert main(["view", str(root), "--predictions", str(tmp_path / "other-pred"), "--out",
+                 str(tmp_path / "o"), "--quiet"]) == 2
+    assert f"predicted on {other}, not on {root}" in capsys.readouterr().err
+    assert all(it["detections"] is None
+               for it in page_data(tmp_path / "o" / "index.html")["items"])
     assert main(["view", str(tmp_path), "--out", str(tmp_path / "r"), "--quiet"]) == 2
     assert "no such dataset manifest" in capsys.readouterr().err
 

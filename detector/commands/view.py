@@ -39,7 +39,9 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
     from ..view.page import write_view
 
-    path, _, split = args.dataset.partition("#")
+    path, sep, split = args.dataset.rpartition("#")
+    if not sep:
+        path, split = split, ""
     if args.metrics is not None and args.predictions is None:
         raise InputError("--metrics needs --predictions (the detections it scored)")
     report = write_view(path, args.out, predictions=args.predictions, metrics=args.metrics,

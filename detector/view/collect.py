@@ -218,9 +218,19 @@ def read_predictions(path: str | os.PathLike, metrics: str | os.PathLike | None 
     return pred
 
 
-def attach_predictions(items: list[ViewItem], pred: Predictions) -> list[str]:
-    """Give each item its detections; returns problems (records for unknown items, or whose
-    image size is not the item's)."""
+def _other_dataset(record: dict, root: Path) -> Path | None:
+    """The dataset folder a record names when it exists and is not ``root``, else None."""
+    info = record.get("info") if isinstance(record.get("info"), dict) else {}
+    named = info.get("dataset")
+    if not isinstance(named, str) or not (Path(named) / "manifest.json").is_file():
+        return None  # moved, or predicted elsewhere: go by the id and the image size
+    return None if Path(named).resolve() == root.resolve() else Path(named)
+
+
+def attach_predictions(items: list[ViewItem], pred: Predictions, root: str | os.PathLike
+                       ) -> list[str]:
+    """Give each item of dataset ``root`` its detections; returns problems (records for
+    unknown items, of another existing dataset, or whose image size is not the item's)."""
     by_id = {it.id: it for it in items}
     problems = []
     for item_id, rec in pred.records.items():
@@ -228,6 +238,10 @@ def attach_predictions(items: list[ViewItem], pred: Predictions) -> list[str]:
         where = pred.where[item_id]
         if it is None:
             problems.append(f"{where}: item {item_id} is not among the items shown")
+            continue
+        other = _other_dataset(rec, Path(root))
+        if other is not None:
+            problems.append(f"{where}: predicted on {other}, not on {root}; left out")
             continue
         size = rec.get("image_size")
         want = [it.meta["height"], it.meta["width"]]

@@ -208,7 +208,7 @@ def write_view(dataset: str | os.PathLike, out_dir: str | os.PathLike, *,
     items, problems = read_dataset(dataset, split)
     pred = read_predictions(predictions, metrics) if predictions is not None else None
     if pred is not None:
-        problems += pred.problems + attach_predictions(items, pred)
+        problems += pred.problems + attach_predictions(items, pred, dataset)
         match_items(items)
     out_dir.mkdir(parents=True, exist_ok=True)
     records = []
