@@ -8,14 +8,14 @@ STAMP   := $(VENV)/.rawsight-installed
 EXTRAS  ?= dev,distributed,onnx
 DEMO    ?= datasets/demo
 
-.PHONY: setup llvm demo test bench clean help
+.PHONY: setup llvm assets demo test bench clean help
 
 help:
 	@echo "make demo   set up, then run the pipeline on built-in defaults"
 	@echo "make test   set up, then run the test suite"
 	@echo "make bench  set up, then run the benchmarks in benchmarks/"
 
-setup: $(STAMP) llvm
+setup: $(STAMP) llvm assets
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -36,6 +36,14 @@ llvm: $(STAMP)
 	  echo "note: no libLLVM >= 16 found; 'sudo apt-get install libllvm19' makes rendering ~5x faster."; \
 	  echo "      going on with Mitsuba's scalar_rgb variant"; \
 	fi
+
+# The asset library (CC-BY / CC0 models from Debian's sweethome3d-furniture, pinned and
+# sha256-checked; see docs/assets.md): `synth assets install` fetches it with apt-get and
+# caches what scenes/assets/sweethome3d.yaml uses (a second run takes a second). Without
+# apt (or its download), say so and go on: scenes then use the procedural assets only.
+assets: $(STAMP)
+	@$(VENV)/bin/synth assets install || \
+	  echo "note: no asset library (needs apt-get and Debian's sweethome3d-furniture); going on with procedural assets"
 
 # The whole pipeline on a small default: render one scene, generate a small raw dataset,
 # train a CPU-sized raw-cam detector for a few epochs, evaluate it, draw its detections.

@@ -265,7 +265,7 @@ assets:
     black-plastic: {role: trim, kind: plastic, color: [0.0835, 0.0835, 0.0835], texture: false}
     black-plastic2: {role: trim, kind: plastic, color: [0.0111, 0.0111, 0.0111], texture: false}
     black-textured: {role: fixed, kind: matte, color: [0.0291, 0.0291, 0.0291], texture: true}
-    color-beige-green: {role: fixed, kind: plastic, color: [0.6038, 0.5841, 0.4072], texture: true}
+    color-beige-green: {role: body, kind: paint, color: [0.6038, 0.5841, 0.4072], texture: true}
     dark-glass: {role: glass, kind: glass, color: [0.0521, 0.0585, 0.0697], texture: false}
     front-lights: {role: headlight, kind: plastic, color: [1.0, 1.0, 1.0], texture: true}
     glass: {role: glass, kind: glass, color: [0.1189, 0.1344, 0.1615], texture: true}

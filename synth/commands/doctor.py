@@ -1,4 +1,5 @@
-"""``synth doctor``: versions, the Mitsuba variant that will run and why, CPU threads."""
+"""``synth doctor``: versions, the Mitsuba variant that will run and why, CPU threads,
+which assets scenes can use."""
 
 from __future__ import annotations
 
@@ -58,4 +59,18 @@ def run(args: argparse.Namespace) -> int:
     except AttributeError:
         pass
     print(f"  cpu threads  {threads}")
+    print(f"  assets       {asset_line()}")
     return 0
+
+
+def asset_line() -> str:
+    """Which assets scenes can use: the library (how many per class) or procedural only."""
+    from ..library.cache import library_dir, library_status
+    from .assets import describe
+    from ..library.manifest import load_manifest
+
+    try:
+        manifest = load_manifest()
+        return describe(library_status(library_dir(), manifest), manifest)
+    except Exception as exc:  # a broken library is what the doctor reports
+        return f"procedural only (asset library unreadable: {type(exc).__name__}: {exc})"

@@ -82,6 +82,11 @@ CHOSEN: dict[str, tuple[str, str]] = {
     "Blend Swap CC-0#rock1": ("rock", "rock"), "Scopia#cone": ("cone", "traffic_cone"),
 }
 
+#: Hand review of the guesses: catalog id -> {material: (role, kind)}.
+OVERRIDES = {
+    "Scopia#renault-scenic": {"color-beige-green": ("body", "paint")},  # textured paint
+}
+
 _WORDS = {  # (class or "*", role, kind): name fragments, checked in this order
     "glass": ("glass", "cristal", "window", "whiteglass"),
     "chrome": ("chrome", "mirror", "aluminum", "stainless", "steel", "metal", "iron", "hierro"),
@@ -229,17 +234,19 @@ def _draft_asset(z: zipfile.ZipFile, archive: str, item: dict, cls: str, kind: s
         "mesh_extent": [round(float(e), 5) for e in extent],
         "up_axis": "+y", "front_axis": "+z", "ground": "lowest_vertex",
         "faces": int(sum(len(p.faces) for p in parts.values())),
-        "parts": _parts(cls, parts, mtls),
+        "parts": _parts(cls, parts, mtls, OVERRIDES.get(item["id"], {})),
     }
 
 
-def _parts(cls: str, parts: dict, mtls: dict) -> dict:
+def _parts(cls: str, parts: dict, mtls: dict, overrides: dict) -> dict:
     """Every material's guessed role; a person with any textured part keeps all its parts
     fixed (a photo-textured face next to a randomised hand colour would not match)."""
     out = {name: guess_part(cls, name, mtls.get(name, {})) for name in sorted(parts)}
     if cls == "person" and any(p["texture"] for p in out.values()):
         for p in out.values():
             p["role"] = "fixed"
+    for name, (role, kind) in overrides.items():
+        out[name].update(role=role, kind=kind)
     return out
 
 
