@@ -199,10 +199,10 @@ assets:
     chapa_roja: {role: body, kind: paint, color: [0.5373, 0.1919, 0.2402], texture: false}
     cristales: {role: glass, kind: glass, color: [0.0834, 0.0825, 0.2405], texture: false}
     faros_blan_back: {role: headlight, kind: plastic, color: [0.6419, 0.6419, 0.6419], texture: false}
-    faros_blancos_faro1_leon.jpg: {role: headlight, kind: plastic, color: [0.6419, 0.6419, 0.6419], texture: true}
+    faros_blancos_faro1_leon.jpg: {role: headlight, kind: plastic, color: [0.0685, 0.0697, 0.0718], texture: true}
     faros_rojos: {role: taillight, kind: plastic, color: [0.7604, 0.0727, 0.0727], texture: false}
-    llantas: {role: rim, kind: metal, color: [0.5304, 0.5304, 0.5304], texture: true}
-    marca: {role: fixed, kind: matte, color: [0.2236, 0.2236, 0.2236], texture: true}
+    llantas: {role: rim, kind: metal, color: [0.0598, 0.06, 0.0621], texture: true}
+    marca: {role: fixed, kind: matte, color: [0.0252, 0.0253, 0.0262], texture: true}
     neumaticos: {role: tyre, kind: rubber, color: [0.1539, 0.1394, 0.1415], texture: false}
     plastico_negro: {role: trim, kind: plastic, color: [0.1957, 0.1957, 0.1957], texture: false}
 - id: sh3d/scopia/peugeot-308
@@ -225,22 +225,22 @@ assets:
   ground: lowest_vertex
   faces: 3298
   parts:
-    air-inlet: {role: fixed, kind: matte, color: [0.055, 0.055, 0.055], texture: true}
+    air-inlet: {role: fixed, kind: matte, color: [0.0372, 0.0367, 0.0369], texture: true}
     beige-column: {role: interior, kind: matte, color: [0.6591, 0.6738, 0.57], texture: false}
     black-plastics: {role: trim, kind: plastic, color: [0.0418, 0.0418, 0.0418], texture: false}
-    brand: {role: fixed, kind: plastic, color: [0.64, 0.64, 0.64], texture: true}
+    brand: {role: fixed, kind: plastic, color: [0.4327, 0.4274, 0.4294], texture: true}
     car-number: {role: plate, kind: matte, color: [0.8, 0.8, 0.8], texture: false}
     color-exterior: {role: body, kind: paint, color: [0.8, 0.8, 0.8], texture: false}
     color_inside: {role: interior, kind: matte, color: [0.233, 0.233, 0.233], texture: false}
     color_seats: {role: interior, kind: matte, color: [0.4575, 0.4575, 0.4575], texture: false}
     esteering_wheel: {role: interior, kind: matte, color: [0.1282, 0.1282, 0.1282], texture: false}
     floor: {role: interior, kind: matte, color: [0.0176, 0.0176, 0.0176], texture: false}
-    front-lights: {role: headlight, kind: plastic, color: [0.5586, 0.5586, 0.5586], texture: true}
+    front-lights: {role: headlight, kind: plastic, color: [0.3777, 0.373, 0.3748], texture: true}
     glass: {role: glass, kind: glass, color: [0.1837, 0.1842, 0.2191], texture: false}
-    rear-lights: {role: taillight, kind: plastic, color: [0.3975, 0.0055, 0.0076], texture: true}
+    rear-lights: {role: taillight, kind: plastic, color: [0.2688, 0.0037, 0.0051], texture: true}
     sweethome3d_window_mirror: {role: fixed, kind: chrome, color: [1.0, 1.0, 1.0], texture: false}
-    tires: {role: tyre, kind: rubber, color: [0.0908, 0.0908, 0.0908], texture: true}
-    wheels: {role: rim, kind: metal, color: [0.6267, 0.6267, 0.6267], texture: true}
+    tires: {role: tyre, kind: rubber, color: [0.0614, 0.0607, 0.061], texture: true}
+    wheels: {role: rim, kind: metal, color: [0.4237, 0.4185, 0.4205], texture: true}
 - id: sh3d/scopia/renault-scenic
   name: Renault Scenic
   class: car
@@ -261,18 +261,18 @@ assets:
   ground: lowest_vertex
   faces: 3654
   parts:
-    back-lights: {role: taillight, kind: plastic, color: [0.8, 0.0425, 0.0347], texture: true}
+    back-lights: {role: taillight, kind: plastic, color: [0.3309, 0.017, 0.0102], texture: true}
     black-plastic: {role: trim, kind: plastic, color: [0.0835, 0.0835, 0.0835], texture: false}
     black-plastic2: {role: trim, kind: plastic, color: [0.0111, 0.0111, 0.0111], texture: false}
-    black-textured: {role: fixed, kind: matte, color: [0.0291, 0.0291, 0.0291], texture: true}
-    color-beige-green: {role: body, kind: paint, color: [0.6038, 0.5841, 0.4072], texture: true}
+    black-textured: {role: fixed, kind: matte, color: [0.012, 0.0117, 0.0086], texture: true}
+    color-beige-green: {role: body, kind: paint, color: [0.2497, 0.2341, 0.1203], texture: true}
     dark-glass: {role: glass, kind: glass, color: [0.0521, 0.0585, 0.0697], texture: false}
-    front-lights: {role: headlight, kind: plastic, color: [1.0, 1.0, 1.0], texture: true}
-    glass: {role: glass, kind: glass, color: [0.1189, 0.1344, 0.1615], texture: true}
+    front-lights: {role: headlight, kind: plastic, color: [0.4136, 0.4007, 0.2954], texture: true}
+    glass: {role: glass, kind: glass, color: [0.0492, 0.0539, 0.0477], texture: true}
     plate: {role: plate, kind: matte, color: [1.0, 1.0, 1.0], texture: false}
     sweethome3d_window_mirror: {role: fixed, kind: chrome, color: [1.0, 1.0, 1.0], texture: false}
-    tires: {role: tyre, kind: rubber, color: [0.0908, 0.0908, 0.0908], texture: true}
-    wheels: {role: rim, kind: metal, color: [0.6038, 0.5841, 0.4072], texture: true}
+    tires: {role: tyre, kind: rubber, color: [0.0376, 0.0364, 0.0268], texture: true}
+    wheels: {role: rim, kind: metal, color: [0.2497, 0.2341, 0.1203], texture: true}
 - id: sh3d/scopia/suv
   name: SUV
   class: car
@@ -302,7 +302,7 @@ assets:
     interior: {role: interior, kind: matte, color: [0.0163, 0.0163, 0.0163], texture: false}
     lowparts: {role: trim, kind: plastic, color: [0.0176, 0.0176, 0.0176], texture: false}
     sweethome3d_window_mirror: {role: fixed, kind: chrome, color: [0.8, 0.8, 0.8], texture: false}
-    textured: {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: true}
+    textured: {role: fixed, kind: matte, color: [0.08, 0.0691, 0.0717], texture: true}
     tires: {role: tyre, kind: rubber, color: [0.0039, 0.0039, 0.0039], texture: false}
 - id: sh3d/scopia/chevrolet
   name: Chevrolet
@@ -332,7 +332,7 @@ assets:
     interior: {role: interior, kind: matte, color: [0.0163, 0.0163, 0.0163], texture: false}
     lowparts: {role: trim, kind: plastic, color: [0.0176, 0.0176, 0.0176], texture: false}
     sweethome3d_window_mirror: {role: fixed, kind: chrome, color: [0.64, 0.64, 0.64], texture: false}
-    textured: {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: true}
+    textured: {role: fixed, kind: matte, color: [0.0971, 0.0826, 0.0861], texture: true}
     tires: {role: tyre, kind: rubber, color: [0.0039, 0.0039, 0.0039], texture: false}
 - id: sh3d/scopia/van
   name: Van
@@ -361,7 +361,7 @@ assets:
     lowparts: {role: trim, kind: plastic, color: [0.0058, 0.0058, 0.0058], texture: false}
     redlights: {role: taillight, kind: plastic, color: [0.4652, 0.0024, 0.0006], texture: false}
     sweethome3d_window_mirror: {role: fixed, kind: chrome, color: [0.64, 0.64, 0.64], texture: false}
-    textured: {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: true}
+    textured: {role: fixed, kind: matte, color: [0.1058, 0.0877, 0.089], texture: true}
     tires: {role: tyre, kind: rubber, color: [0.0039, 0.0039, 0.0039], texture: false}
     whiteglass: {role: glass, kind: glass, color: [0.64, 0.64, 0.64], texture: false}
 - id: sh3d/scopia/smart-car
@@ -395,7 +395,7 @@ assets:
     grey-light: {role: glass, kind: glass, color: [0.5391, 0.5391, 0.5391], texture: false}
     second-color: {role: body, kind: paint, color: [0.7357, 0.7357, 0.7357], texture: false}
     sweethome3d_window_mirror: {role: fixed, kind: chrome, color: [0.8, 0.8, 0.8], texture: false}
-    textured: {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: true}
+    textured: {role: fixed, kind: matte, color: [0.2076, 0.2086, 0.2059], texture: true}
     wheels-rubber: {role: tyre, kind: rubber, color: [0.0047, 0.0047, 0.0047], texture: false}
 - id: sh3d/reallusion/female01
   name: Female
@@ -417,9 +417,9 @@ assets:
   ground: lowest_vertex
   faces: 14352
   parts:
-    '1': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    '11': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    '5': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
+    '1': {role: fixed, kind: cloth, color: [0.4049, 0.1338, 0.1147], texture: true}
+    '11': {role: fixed, kind: cloth, color: [0.129, 0.0275, 0.0099], texture: true}
+    '5': {role: fixed, kind: cloth, color: [0.425, 0.2102, 0.1533], texture: true}
     '6': {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: false}
 - id: sh3d/reallusion/female02
   name: Female
@@ -441,9 +441,9 @@ assets:
   ground: lowest_vertex
   faces: 12466
   parts:
-    '1': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    '10': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    '2': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
+    '1': {role: fixed, kind: cloth, color: [0.1359, 0.0815, 0.0574], texture: true}
+    '10': {role: fixed, kind: cloth, color: [0.0682, 0.0249, 0.0052], texture: true}
+    '2': {role: fixed, kind: cloth, color: [0.3367, 0.1626, 0.0982], texture: true}
     '3': {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: false}
 - id: sh3d/reallusion/female03
   name: Female
@@ -465,9 +465,9 @@ assets:
   ground: lowest_vertex
   faces: 14210
   parts:
-    '1': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    '13': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    '2': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
+    '1': {role: fixed, kind: cloth, color: [0.1315, 0.0688, 0.0567], texture: true}
+    '13': {role: fixed, kind: cloth, color: [0.0682, 0.0249, 0.0052], texture: true}
+    '2': {role: fixed, kind: cloth, color: [0.2997, 0.1386, 0.087], texture: true}
     '3': {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: false}
 - id: sh3d/reallusion/male01
   name: Male
@@ -489,10 +489,10 @@ assets:
   ground: lowest_vertex
   faces: 9136
   parts:
-    '1': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    '10': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    '2': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    '27': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
+    '1': {role: fixed, kind: cloth, color: [0.1084, 0.1269, 0.1853], texture: true}
+    '10': {role: fixed, kind: cloth, color: [0.0578, 0.027, 0.0159], texture: true}
+    '2': {role: fixed, kind: cloth, color: [0.2579, 0.1009, 0.0596], texture: true}
+    '27': {role: fixed, kind: cloth, color: [0.1122, 0.0969, 0.093], texture: true}
     '3': {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: false}
 - id: sh3d/reallusion/male02
   name: Male
@@ -514,10 +514,10 @@ assets:
   ground: lowest_vertex
   faces: 10008
   parts:
-    '1': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    '2': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
+    '1': {role: fixed, kind: cloth, color: [0.0661, 0.054, 0.0521], texture: true}
+    '2': {role: fixed, kind: cloth, color: [0.3579, 0.1503, 0.0862], texture: true}
     '3': {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: false}
-    '6': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
+    '6': {role: fixed, kind: cloth, color: [0.1361, 0.066, 0.0324], texture: true}
 - id: sh3d/reallusion/male03
   name: Male
   class: person
@@ -538,9 +538,9 @@ assets:
   ground: lowest_vertex
   faces: 9782
   parts:
-    '1': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    '11': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    '3': {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
+    '1': {role: fixed, kind: cloth, color: [0.1852, 0.1169, 0.1124], texture: true}
+    '11': {role: fixed, kind: cloth, color: [0.2331, 0.1464, 0.0818], texture: true}
+    '3': {role: fixed, kind: cloth, color: [0.3191, 0.1184, 0.0619], texture: true}
     '4': {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: false}
 - id: sh3d/reallusion/boyStanding
   name: Boy
@@ -562,18 +562,18 @@ assets:
   ground: lowest_vertex
   faces: 17000
   parts:
-    RL_Hair.002: {role: fixed, kind: cloth, color: [0.64, 0.64, 0.64], texture: true}
-    RL_Hair.002_Boy_Standing_35.jpg: {role: fixed, kind: cloth, color: [0.64, 0.64, 0.64], texture: true}
-    RL_Iris.002: {role: fixed, kind: cloth, color: [0.64, 0.64, 0.64], texture: true}
-    RL_Iris00.002: {role: fixed, kind: cloth, color: [0.64, 0.64, 0.64], texture: true}
-    RL_Lower.002: {role: fixed, kind: cloth, color: [0.64, 0.64, 0.64], texture: true}
-    RL_Shoes.002: {role: fixed, kind: cloth, color: [0.64, 0.64, 0.64], texture: true}
-    RL_Skin.002: {role: fixed, kind: cloth, color: [0.64, 0.64, 0.64], texture: true}
-    RL_Skin00.002: {role: fixed, kind: cloth, color: [0.64, 0.64, 0.64], texture: true}
-    RL_Skin01.002: {role: fixed, kind: cloth, color: [0.64, 0.64, 0.64], texture: true}
-    RL_Skin02.002: {role: fixed, kind: cloth, color: [0.64, 0.64, 0.64], texture: true}
-    RL_Upper.002: {role: fixed, kind: cloth, color: [0.64, 0.64, 0.64], texture: true}
-    Skin.002: {role: fixed, kind: cloth, color: [0.64, 0.64, 0.64], texture: true}
+    RL_Hair.002: {role: fixed, kind: cloth, color: [0.038, 0.0258, 0.0179], texture: true}
+    RL_Hair.002_Boy_Standing_35.jpg: {role: fixed, kind: cloth, color: [0.038, 0.0258, 0.0179], texture: true}
+    RL_Iris.002: {role: fixed, kind: cloth, color: [0.2139, 0.1376, 0.1022], texture: true}
+    RL_Iris00.002: {role: fixed, kind: cloth, color: [0.2128, 0.1401, 0.1029], texture: true}
+    RL_Lower.002: {role: fixed, kind: cloth, color: [0.041, 0.041, 0.0416], texture: true}
+    RL_Shoes.002: {role: fixed, kind: cloth, color: [0.0505, 0.037, 0.0311], texture: true}
+    RL_Skin.002: {role: fixed, kind: cloth, color: [0.2412, 0.1301, 0.0858], texture: true}
+    RL_Skin00.002: {role: fixed, kind: cloth, color: [0.2314, 0.1244, 0.0787], texture: true}
+    RL_Skin01.002: {role: fixed, kind: cloth, color: [0.2412, 0.1301, 0.0858], texture: true}
+    RL_Skin02.002: {role: fixed, kind: cloth, color: [0.258, 0.1544, 0.106], texture: true}
+    RL_Upper.002: {role: fixed, kind: cloth, color: [0.0373, 0.0242, 0.0197], texture: true}
+    Skin.002: {role: fixed, kind: cloth, color: [0.2412, 0.1301, 0.0858], texture: true}
 - id: sh3d/reallusion/girlStanding
   name: Girl
   class: person
@@ -594,16 +594,16 @@ assets:
   ground: lowest_vertex
   faces: 18424
   parts:
-    RL_Hair.001: {role: fixed, kind: cloth, color: [0.4096, 0.4096, 0.4096], texture: true}
-    RL_Iris.001: {role: fixed, kind: cloth, color: [0.4096, 0.4096, 0.4096], texture: true}
-    RL_Iris00.001: {role: fixed, kind: cloth, color: [0.4096, 0.4096, 0.4096], texture: true}
-    RL_Lower.001: {role: fixed, kind: cloth, color: [0.4096, 0.4096, 0.4096], texture: true}
-    RL_Shoes.001: {role: fixed, kind: cloth, color: [0.4096, 0.4096, 0.4096], texture: true}
-    RL_Skin.001: {role: fixed, kind: cloth, color: [0.4096, 0.4096, 0.4096], texture: true}
-    RL_Skin00.001: {role: fixed, kind: cloth, color: [0.4096, 0.4096, 0.4096], texture: true}
-    RL_Skin01.001: {role: fixed, kind: cloth, color: [0.4096, 0.4096, 0.4096], texture: true}
-    RL_Skin02.001: {role: fixed, kind: cloth, color: [0.4096, 0.4096, 0.4096], texture: true}
-    RL_Upper.001: {role: fixed, kind: cloth, color: [0.4096, 0.4096, 0.4096], texture: true}
+    RL_Hair.001: {role: fixed, kind: cloth, color: [0.0501, 0.0156, 0.0009], texture: true}
+    RL_Iris.001: {role: fixed, kind: cloth, color: [0.1529, 0.0806, 0.0611], texture: true}
+    RL_Iris00.001: {role: fixed, kind: cloth, color: [0.1901, 0.1209, 0.1061], texture: true}
+    RL_Lower.001: {role: fixed, kind: cloth, color: [0.0165, 0.0155, 0.0217], texture: true}
+    RL_Shoes.001: {role: fixed, kind: cloth, color: [0.1854, 0.1731, 0.1788], texture: true}
+    RL_Skin.001: {role: fixed, kind: cloth, color: [0.3251, 0.1984, 0.1589], texture: true}
+    RL_Skin00.001: {role: fixed, kind: cloth, color: [0.2657, 0.1391, 0.1071], texture: true}
+    RL_Skin01.001: {role: fixed, kind: cloth, color: [0.2831, 0.1579, 0.1156], texture: true}
+    RL_Skin02.001: {role: fixed, kind: cloth, color: [0.2657, 0.1391, 0.1071], texture: true}
+    RL_Upper.001: {role: fixed, kind: cloth, color: [0.0765, 0.1126, 0.1623], texture: true}
 - id: sh3d/reallusion/holdingMale01
   name: Holding male
   class: person
@@ -624,10 +624,10 @@ assets:
   ground: lowest_vertex
   faces: 5189
   parts:
-    08-Default: {role: fixed, kind: cloth, color: [0.8, 0.8, 0.8], texture: true}
+    08-Default: {role: fixed, kind: cloth, color: [0.1428, 0.1049, 0.0826], texture: true}
     Default: {role: fixed, kind: matte, color: [0.64, 0.0, 0.0], texture: false}
-    hair: {role: fixed, kind: cloth, color: [0.8, 0.8, 0.8], texture: true}
-    hrad: {role: fixed, kind: cloth, color: [0.8, 0.8, 0.8], texture: true}
+    hair: {role: fixed, kind: cloth, color: [0.1879, 0.1182, 0.0659], texture: true}
+    hrad: {role: fixed, kind: cloth, color: [0.2574, 0.0959, 0.0499], texture: true}
 - id: sh3d/reallusion/holdingFemale01
   name: Holding female
   class: person
@@ -648,9 +648,9 @@ assets:
   ground: lowest_vertex
   faces: 7061
   parts:
-    01-Default: {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    02-Default: {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    03-Default: {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
+    01-Default: {role: fixed, kind: cloth, color: [0.069, 0.0254, 0.0053], texture: true}
+    02-Default: {role: fixed, kind: cloth, color: [0.3393, 0.1647, 0.0993], texture: true}
+    03-Default: {role: fixed, kind: cloth, color: [0.1521, 0.1135, 0.0984], texture: true}
 - id: sh3d/reallusion/holdingFemale02
   name: Holding female
   class: person
@@ -671,9 +671,9 @@ assets:
   ground: lowest_vertex
   faces: 7061
   parts:
-    01-Default: {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    02-Default: {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    03-Default: {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
+    01-Default: {role: fixed, kind: cloth, color: [0.069, 0.0254, 0.0053], texture: true}
+    02-Default: {role: fixed, kind: cloth, color: [0.3394, 0.1646, 0.0993], texture: true}
+    03-Default: {role: fixed, kind: cloth, color: [0.1177, 0.0747, 0.058], texture: true}
 - id: sh3d/reallusion/holdingFemale03
   name: Holding female
   class: person
@@ -694,9 +694,9 @@ assets:
   ground: lowest_vertex
   faces: 7354
   parts:
-    01-Default: {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    Material#25: {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    Material#26: {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
+    01-Default: {role: fixed, kind: cloth, color: [0.3811, 0.1779, 0.1446], texture: true}
+    Material#25: {role: fixed, kind: cloth, color: [0.3018, 0.1401, 0.0877], texture: true}
+    Material#26: {role: fixed, kind: cloth, color: [0.069, 0.0254, 0.0053], texture: true}
 - id: sh3d/katorlegaz/female-01-casual-clothing
   name: Female
   class: person
@@ -784,27 +784,27 @@ assets:
   ground: lowest_vertex
   faces: 16407
   parts:
-    EyeIris: {role: fixed, kind: cloth, color: [0.082, 0.0301, 0.0089], texture: true}
-    EyeWhite: {role: fixed, kind: cloth, color: [0.673, 0.673, 0.673], texture: true}
-    Eyepupil: {role: fixed, kind: cloth, color: [0.0072, 0.0072, 0.0072], texture: true}
-    FaceSkin: {role: fixed, kind: cloth, color: [0.5211, 0.2476, 0.153], texture: true}
+    EyeIris: {role: fixed, kind: cloth, color: [0.0603, 0.0205, 0.0059], texture: true}
+    EyeWhite: {role: fixed, kind: cloth, color: [0.4952, 0.4586, 0.4444], texture: true}
+    Eyepupil: {role: fixed, kind: cloth, color: [0.0053, 0.0049, 0.0048], texture: true}
+    FaceSkin: {role: fixed, kind: cloth, color: [0.3337, 0.0744, 0.0285], texture: true}
     FootNails: {role: fixed, kind: skin, color: [0.5784, 0.2741, 0.169], texture: false}
     FootSkin: {role: fixed, kind: skin, color: [0.5211, 0.2476, 0.153], texture: false}
-    HairDark: {role: fixed, kind: cloth, color: [0.0418, 0.0295, 0.0143], texture: true}
+    HairDark: {role: fixed, kind: cloth, color: [0.0006, 0.0001, 0.0], texture: true}
     HandNails: {role: fixed, kind: skin, color: [0.5987, 0.2835, 0.1747], texture: false}
     Hands: {role: fixed, kind: skin, color: [0.5211, 0.2476, 0.153], texture: false}
     HandsWrists: {role: fixed, kind: skin, color: [0.5211, 0.2476, 0.153], texture: false}
     LegsSkin: {role: fixed, kind: skin, color: [0.5211, 0.2476, 0.153], texture: false}
-    Lips: {role: fixed, kind: cloth, color: [0.5211, 0.2476, 0.153], texture: true}
-    NeckSkin: {role: fixed, kind: cloth, color: [0.5211, 0.2476, 0.153], texture: true}
+    Lips: {role: fixed, kind: cloth, color: [0.3337, 0.0744, 0.0285], texture: true}
+    NeckSkin: {role: fixed, kind: cloth, color: [0.3351, 0.0755, 0.0289], texture: true}
     Pants: {role: fixed, kind: cloth, color: [0.0936, 0.2197, 0.4569], texture: false}
     PantsShorts: {role: fixed, kind: cloth, color: [0.0936, 0.2197, 0.4569], texture: false}
     Shirt: {role: fixed, kind: cloth, color: [0.7037, 0.7037, 0.7037], texture: false}
     ShirtSleeve: {role: fixed, kind: cloth, color: [0.7037, 0.7037, 0.7037], texture: false}
     ShoesBlackLine: {role: fixed, kind: rubber, color: [0.0522, 0.0522, 0.0522], texture: false}
     ShoesInsole: {role: fixed, kind: rubber, color: [1.0, 1.0, 1.0], texture: false}
-    ShoesSole: {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    ShoesTexture: {role: fixed, kind: cloth, color: [0.0035, 0.0584, 0.3844], texture: true}
+    ShoesSole: {role: fixed, kind: cloth, color: [0.4041, 0.3225, 0.3007], texture: true}
+    ShoesTexture: {role: fixed, kind: cloth, color: [0.0014, 0.0188, 0.1156], texture: true}
     ShoesWhiteLaces: {role: fixed, kind: rubber, color: [1.0, 1.0, 1.0], texture: false}
     Socks: {role: fixed, kind: rubber, color: [0.6393, 0.6393, 0.6393], texture: false}
 - id: sh3d/scopia/mannequinBrunette
@@ -827,20 +827,20 @@ assets:
   ground: lowest_vertex
   faces: 18153
   parts:
-    EyeIris: {role: fixed, kind: cloth, color: [0.1022, 0.1195, 0.2016], texture: true}
+    EyeIris: {role: fixed, kind: cloth, color: [0.0741, 0.0827, 0.1367], texture: true}
     EyePupil: {role: fixed, kind: cloth, color: [0.0, 0.0, 0.0], texture: true}
-    EyeWhite: {role: fixed, kind: cloth, color: [1.0, 1.0, 1.0], texture: true}
-    Eyelash: {role: fixed, kind: cloth, color: [0.1169, 0.1144, 0.1144], texture: true}
-    FaceSkin: {role: fixed, kind: cloth, color: [0.5726, 0.301, 0.1938], texture: true}
+    EyeWhite: {role: fixed, kind: cloth, color: [0.725, 0.6916, 0.6784], texture: true}
+    Eyelash: {role: fixed, kind: cloth, color: [0.0011, 0.0006, 0.0], texture: true}
+    FaceSkin: {role: fixed, kind: cloth, color: [0.4113, 0.1051, 0.0431], texture: true}
     FootNails: {role: fixed, kind: skin, color: [0.3006, 0.0572, 0.0278], texture: false}
     FootSkin: {role: fixed, kind: skin, color: [0.5726, 0.301, 0.1938], texture: false}
-    HairDark: {role: fixed, kind: cloth, color: [0.0788, 0.0307, 0.0054], texture: true}
+    HairDark: {role: fixed, kind: cloth, color: [0.0076, 0.0009, 0.0001], texture: true}
     HandNails: {role: fixed, kind: skin, color: [0.3895, 0.0793, 0.0335], texture: false}
     Hands: {role: fixed, kind: skin, color: [0.5726, 0.301, 0.1938], texture: false}
     HandsWrists: {role: fixed, kind: skin, color: [0.5726, 0.301, 0.1938], texture: false}
     LegsSkin: {role: fixed, kind: skin, color: [0.5726, 0.301, 0.1938], texture: false}
-    Lips: {role: fixed, kind: cloth, color: [0.3091, 0.0056, 0.0069], texture: true}
-    NeckSkin: {role: fixed, kind: cloth, color: [0.5726, 0.301, 0.1938], texture: true}
+    Lips: {role: fixed, kind: cloth, color: [0.2221, 0.002, 0.0015], texture: true}
+    NeckSkin: {role: fixed, kind: cloth, color: [0.4113, 0.1051, 0.0431], texture: true}
     Pants: {role: fixed, kind: cloth, color: [0.5493, 0.2548, 0.0594], texture: false}
     PantsButton: {role: fixed, kind: cloth, color: [0.064, 0.0274, 0.0], texture: false}
     PantsShorts: {role: fixed, kind: cloth, color: [0.5493, 0.2548, 0.0594], texture: false}
@@ -900,7 +900,7 @@ assets:
     plastic: {role: fixed, kind: matte, color: [0.0486, 0.0486, 0.0486], texture: false}
     rubber: {role: tyre, kind: rubber, color: [0.0265, 0.0265, 0.0265], texture: false}
     seat: {role: saddle, kind: plastic, color: [0.0299, 0.0299, 0.0299], texture: false}
-    textured: {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: true}
+    textured: {role: fixed, kind: matte, color: [0.0284, 0.0284, 0.0284], texture: true}
     tires: {role: tyre, kind: rubber, color: [0.0117, 0.0117, 0.0117], texture: false}
 - id: sh3d/scopia/truck
   name: Truck
@@ -926,12 +926,12 @@ assets:
     black-plastic: {role: fixed, kind: plastic, color: [0.0835, 0.0835, 0.0835], texture: false}
     glass: {role: fixed, kind: glass, color: [0.2214, 0.2621, 0.3506], texture: false}
     grey-metal: {role: fixed, kind: metal, color: [0.0919, 0.0919, 0.0919], texture: false}
-    grey-metal-wheels: {role: fixed, kind: metal, color: [0.686, 0.686, 0.686], texture: true}
+    grey-metal-wheels: {role: fixed, kind: metal, color: [0.2656, 0.2635, 0.2632], texture: true}
     grey-metalic-frame: {role: fixed, kind: metal, color: [0.336, 0.336, 0.336], texture: false}
     orange-lights: {role: fixed, kind: matte, color: [0.8, 0.2351, 0.0326], texture: false}
     red-cabin: {role: fixed, kind: plastic, color: [0.4741, 0.0267, 0.0267], texture: false}
     sweethome3d_window_mirror: {role: fixed, kind: chrome, color: [0.8, 0.8, 0.8], texture: false}
-    textured: {role: fixed, kind: matte, color: [0.8, 0.8, 0.8], texture: true}
+    textured: {role: fixed, kind: matte, color: [0.3098, 0.3073, 0.307], texture: true}
     white-container: {role: fixed, kind: matte, color: [0.64, 0.64, 0.64], texture: false}
 - id: sh3d/blendswap-cc-by/dafTruck
   name: Truck
@@ -953,11 +953,11 @@ assets:
   ground: lowest_vertex
   faces: 5516
   parts:
-    Cabin: {role: fixed, kind: matte, color: [0.9, 0.9, 0.9], texture: true}
-    Glass: {role: fixed, kind: glass, color: [0.9, 0.9, 0.9], texture: true}
-    Payload: {role: fixed, kind: matte, color: [0.9, 0.9, 0.9], texture: true}
-    Trailer: {role: fixed, kind: matte, color: [0.9, 0.9, 0.9], texture: true}
-    Truck: {role: fixed, kind: matte, color: [0.9, 0.9, 0.9], texture: true}
+    Cabin: {role: fixed, kind: matte, color: [0.3446, 0.3349, 0.3265], texture: true}
+    Glass: {role: fixed, kind: glass, color: [0.3446, 0.3349, 0.3265], texture: true}
+    Payload: {role: fixed, kind: matte, color: [0.3446, 0.3349, 0.3265], texture: true}
+    Trailer: {role: fixed, kind: matte, color: [0.3446, 0.3349, 0.3265], texture: true}
+    Truck: {role: fixed, kind: matte, color: [0.3446, 0.3349, 0.3265], texture: true}
 - id: sh3d/scopia/bus
   name: Bus
   class: bus
@@ -985,7 +985,7 @@ assets:
     lines: {role: fixed, kind: plastic, color: [0.0668, 0.0668, 0.0668], texture: false}
     lowparts: {role: fixed, kind: matte, color: [0.0098, 0.0098, 0.0098], texture: false}
     sweethome3d_window_mirror: {role: fixed, kind: chrome, color: [0.8, 0.8, 0.8], texture: false}
-    textured: {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: true}
+    textured: {role: fixed, kind: matte, color: [0.0863, 0.076, 0.0823], texture: true}
     tires: {role: fixed, kind: matte, color: [0.0039, 0.0039, 0.0039], texture: false}
 - id: sh3d/scopia/cityBus
   name: City bus
@@ -1018,7 +1018,7 @@ assets:
     display: {role: fixed, kind: matte, color: [0.0095, 0.0095, 0.0095], texture: false}
     glass: {role: fixed, kind: glass, color: [0.1937, 0.2234, 0.2423], texture: false}
     mirror: {role: fixed, kind: chrome, color: [0.8, 0.8, 0.8], texture: false}
-    texturedParts: {role: fixed, kind: matte, color: [0.8, 0.8, 0.8], texture: true}
+    texturedParts: {role: fixed, kind: matte, color: [0.1047, 0.0717, 0.0618], texture: true}
     tires: {role: fixed, kind: matte, color: [0.02, 0.02, 0.02], texture: false}
     whiteBase: {role: fixed, kind: matte, color: [0.8602, 0.8602, 0.8602], texture: false}
 - id: sh3d/scopia/yamaha-yzr-r6
@@ -1041,22 +1041,22 @@ assets:
   ground: lowest_vertex
   faces: 4360
   parts:
-    black-leather: {role: fixed, kind: matte, color: [0.0668, 0.0668, 0.0668], texture: true}
-    black-metal: {role: fixed, kind: metal, color: [0.0376, 0.0376, 0.0376], texture: true}
-    black-metal-textured: {role: fixed, kind: metal, color: [0.0376, 0.0376, 0.0376], texture: true}
+    black-leather: {role: fixed, kind: matte, color: [0.017, 0.0067, 0.0066], texture: true}
+    black-metal: {role: fixed, kind: metal, color: [0.0096, 0.0038, 0.0037], texture: true}
+    black-metal-textured: {role: fixed, kind: metal, color: [0.0096, 0.0038, 0.0037], texture: true}
     black-metal_NONE: {role: fixed, kind: metal, color: [0.0376, 0.0376, 0.0376], texture: false}
     black-plastic: {role: fixed, kind: matte, color: [0.0356, 0.0356, 0.0356], texture: false}
-    front-lights: {role: fixed, kind: plastic, color: [1.0, 1.0, 1.0], texture: true}
+    front-lights: {role: fixed, kind: plastic, color: [0.2546, 0.1001, 0.0991], texture: true}
     glass: {role: fixed, kind: glass, color: [0.4636, 0.5277, 0.64], texture: false}
     gold-metal: {role: fixed, kind: metal, color: [0.4057, 0.373, 0.211], texture: false}
-    grey-metal: {role: fixed, kind: metal, color: [0.4057, 0.4057, 0.4057], texture: true}
-    lights: {role: fixed, kind: matte, color: [0.8, 0.0, 0.0], texture: true}
+    grey-metal: {role: fixed, kind: metal, color: [0.1033, 0.0406, 0.0402], texture: true}
+    lights: {role: fixed, kind: matte, color: [0.2037, 0.0, 0.0], texture: true}
     metal: {role: fixed, kind: metal, color: [0.3434, 0.3434, 0.3434], texture: false}
     red-color-front: {role: fixed, kind: matte, color: [0.8, 0.0056, 0.0], texture: false}
     sweethome3d_window_mirror: {role: fixed, kind: chrome, color: [1.0, 1.0, 1.0], texture: false}
-    tap: {role: fixed, kind: matte, color: [0.8, 0.0056, 0.0], texture: true}
-    tires: {role: fixed, kind: matte, color: [0.0727, 0.0727, 0.0727], texture: true}
-    white-watch: {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: true}
+    tap: {role: fixed, kind: matte, color: [0.2037, 0.0006, 0.0], texture: true}
+    tires: {role: fixed, kind: matte, color: [0.0185, 0.0073, 0.0072], texture: true}
+    white-watch: {role: fixed, kind: matte, color: [0.2546, 0.1001, 0.0991], texture: true}
     yellow-plastic: {role: fixed, kind: plastic, color: [1.0, 0.9617, 0.7793], texture: false}
 - id: sh3d/scopia/scooter2
   name: Scooter
@@ -1088,7 +1088,7 @@ assets:
     greymattedmetal: {role: fixed, kind: metal, color: [0.3075, 0.3075, 0.3075], texture: false}
     secondcolor: {role: fixed, kind: matte, color: [0.684, 0.684, 0.684], texture: false}
     sweethome3d_window_mirror: {role: fixed, kind: chrome, color: [0.8, 0.8, 0.8], texture: false}
-    textured: {role: fixed, kind: matte, color: [1.0, 1.0, 1.0], texture: true}
+    textured: {role: fixed, kind: matte, color: [0.2293, 0.2072, 0.2057], texture: true}
     tires: {role: fixed, kind: matte, color: [0.0039, 0.0039, 0.0039], texture: false}
 - id: sh3d/scopia/cypress
   name: Cypress
@@ -1110,8 +1110,8 @@ assets:
   ground: lowest_vertex
   faces: 25344
   parts:
-    Leaves: {role: fixed, kind: matte, color: [0.8, 0.8, 0.8], texture: true}
-    Trunk: {role: fixed, kind: matte, color: [0.8, 0.8, 0.8], texture: true}
+    Leaves: {role: fixed, kind: matte, color: [0.0749, 0.1012, 0.0647], texture: true}
+    Trunk: {role: fixed, kind: matte, color: [0.1643, 0.1427, 0.1141], texture: true}
 - id: sh3d/scopia/bamboo
   name: Bamboo
   class: tree
@@ -1132,8 +1132,8 @@ assets:
   ground: lowest_vertex
   faces: 56684
   parts:
-    Leaves: {role: fixed, kind: matte, color: [0.8, 0.8, 0.8], texture: true}
-    Trunk: {role: fixed, kind: matte, color: [0.8, 0.8, 0.8], texture: true}
+    Leaves: {role: fixed, kind: matte, color: [0.155, 0.1881, 0.0487], texture: true}
+    Trunk: {role: fixed, kind: matte, color: [0.155, 0.1881, 0.0487], texture: true}
 - id: sh3d/scopia/pine
   name: Pine
   class: tree
@@ -1154,8 +1154,8 @@ assets:
   ground: lowest_vertex
   faces: 108810
   parts:
-    Leaves: {role: fixed, kind: matte, color: [0.8, 0.8, 0.8], texture: true}
-    Trunk: {role: fixed, kind: matte, color: [0.8, 0.8, 0.8], texture: true}
+    Leaves: {role: fixed, kind: matte, color: [0.3036, 0.2839, 0.2539], texture: true}
+    Trunk: {role: fixed, kind: matte, color: [0.3036, 0.2839, 0.2539], texture: true}
 - id: sh3d/scopia/poplar
   name: Poplar
   class: tree
@@ -1176,8 +1176,8 @@ assets:
   ground: lowest_vertex
   faces: 132050
   parts:
-    Leaves: {role: fixed, kind: matte, color: [0.2533, 0.8, 0.1011], texture: true}
-    Trunk: {role: fixed, kind: matte, color: [0.1657, 0.1319, 0.1026], texture: true}
+    Leaves: {role: fixed, kind: matte, color: [0.0287, 0.1355, 0.0091], texture: true}
+    Trunk: {role: fixed, kind: matte, color: [0.0188, 0.0223, 0.0092], texture: true}
 - id: sh3d/scopia/bush
   name: Bush
   class: hedge
@@ -1198,8 +1198,8 @@ assets:
   ground: lowest_vertex
   faces: 40292
   parts:
-    leaves: {role: fixed, kind: matte, color: [0.0689, 0.2366, 0.0237], texture: true}
-    trunk: {role: fixed, kind: matte, color: [0.1864, 0.1434, 0.0932], texture: true}
+    leaves: {role: fixed, kind: matte, color: [0.0069, 0.0374, 0.0008], texture: true}
+    trunk: {role: fixed, kind: matte, color: [0.0402, 0.021, 0.0041], texture: true}
 - id: sh3d/scopia/hedge
   name: Hedge
   class: hedge
@@ -1220,8 +1220,8 @@ assets:
   ground: lowest_vertex
   faces: 16991
   parts:
-    branches: {role: fixed, kind: matte, color: [0.1864, 0.1434, 0.0932], texture: true}
-    leaves: {role: fixed, kind: matte, color: [0.64, 0.64, 0.64], texture: true}
+    branches: {role: fixed, kind: matte, color: [0.0155, 0.0071, 0.0021], texture: true}
+    leaves: {role: fixed, kind: matte, color: [0.0566, 0.1126, 0.0036], texture: true}
 - id: sh3d/scopia/high-hedge
   name: High hedge
   class: hedge
@@ -1242,8 +1242,8 @@ assets:
   ground: lowest_vertex
   faces: 30773
   parts:
-    branches: {role: fixed, kind: matte, color: [0.1864, 0.1434, 0.0932], texture: true}
-    leaves: {role: fixed, kind: matte, color: [0.64, 0.64, 0.64], texture: true}
+    branches: {role: fixed, kind: matte, color: [0.0155, 0.0071, 0.0021], texture: true}
+    leaves: {role: fixed, kind: matte, color: [0.0566, 0.1126, 0.0036], texture: true}
 - id: sh3d/katorlegaz/concrete-bench
   name: Concrete bench
   class: bench
@@ -1310,7 +1310,7 @@ assets:
   parts:
     darkGrey: {role: fixed, kind: matte, color: [0.3, 0.3, 0.3], texture: false}
     green: {role: fixed, kind: matte, color: [0.25, 0.5, 0.18], texture: false}
-    wood2: {role: fixed, kind: matte, color: [0.75, 0.72, 0.65], texture: true}
+    wood2: {role: fixed, kind: matte, color: [0.4396, 0.3041, 0.182], texture: true}
 - id: sh3d/scopia/wood_bank
   name: Wood bank
   class: bench
@@ -1498,7 +1498,7 @@ assets:
   parts:
     Flag: {role: fixed, kind: plastic, color: [0.64, 0.0, 0.0213], texture: false}
     Metal: {role: fixed, kind: metal, color: [0.0233, 0.0233, 0.0233], texture: false}
-    Wood: {role: fixed, kind: plastic, color: [1.0, 1.0, 1.0], texture: true}
+    Wood: {role: fixed, kind: plastic, color: [0.4469, 0.3305, 0.1697], texture: true}
 - id: sh3d/scopia/letters_box
   name: Letters box
   class: mailbox
@@ -1611,8 +1611,8 @@ assets:
   faces: 22838
   parts:
     Box: {role: fixed, kind: matte, color: [0.8, 0.8, 0.8], texture: false}
-    Ground: {role: fixed, kind: matte, color: [0.8, 0.8, 0.8], texture: true}
-    Leaf: {role: fixed, kind: matte, color: [0.8, 0.8, 0.8], texture: true}
+    Ground: {role: fixed, kind: matte, color: [0.3224, 0.1682, 0.0762], texture: true}
+    Leaf: {role: fixed, kind: matte, color: [0.3875, 0.4431, 0.3486], texture: true}
 - id: sh3d/blendswap-cc-0/rock1
   name: Rock
   class: rock
@@ -1634,7 +1634,7 @@ assets:
   ground: lowest_vertex
   faces: 332
   parts:
-    Rock: {role: fixed, kind: matte, color: [0.8, 0.8, 0.8], texture: true}
+    Rock: {role: fixed, kind: matte, color: [0.3069, 0.2819, 0.2158], texture: true}
 - id: sh3d/scopia/cone
   name: Cone
   class: cone

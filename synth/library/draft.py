@@ -17,6 +17,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from .catalog import CATALOG_NAME, catalog_items, parse_mtl, parse_properties
@@ -216,7 +217,7 @@ def draft(deb: Path) -> dict:
 def _draft_asset(z: zipfile.ZipFile, archive: str, item: dict, cls: str, kind: str) -> dict:
     model = item["model"].lstrip("/")
     files = model_files(z, model, model)
-    parts, _ = read_obj(files, model.rsplit("/", 1)[1], model)
+    parts, images = read_obj(files, model.rsplit("/", 1)[1], model)
     mtl_name = next(n for n in files if n.endswith(".mtl"))
     mtls = parse_mtl(files[mtl_name].decode("latin-1"), mtl_name)
     rotation = [float(x) for x in item["modelRotation"].split()] if item.get("modelRotation") \
@@ -234,8 +235,25 @@ def _draft_asset(z: zipfile.ZipFile, archive: str, item: dict, cls: str, kind: s
         "mesh_extent": [round(float(e), 5) for e in extent],
         "up_axis": "+y", "front_axis": "+z", "ground": "lowest_vertex",
         "faces": int(sum(len(p.faces) for p in parts.values())),
-        "parts": _parts(cls, parts, mtls, OVERRIDES.get(item["id"], {})),
+        "parts": _parts(cls, parts, _with_texture_colours(parts, images, mtls),
+                        OVERRIDES.get(item["id"], {})),
     }
+
+
+def _with_texture_colours(parts: dict, images: dict, mtls: dict) -> dict:
+    """MTL values by material, with a textured part's ``Kd`` times its texture's mean
+    linear colour (what a one-colour rendering of that part should show)."""
+    out = {name: dict(mtls.get(name, {})) for name in parts}
+    for name, part in parts.items():
+        image = images.get(part.texture) if part.texture else None
+        if image is None:
+            continue
+        texels = np.asarray(image.convert("RGB"), np.float64).reshape(-1, 3) / 255.0
+        linear = np.where(texels <= 0.04045, texels / 12.92, ((texels + 0.055) / 1.055) ** 2.4)
+        kd = np.asarray(out[name].get("Kd", [1.0, 1.0, 1.0]), np.float64)
+        out[name]["Kd"] = (kd * linear.mean(axis=0)).tolist()
+        out[name]["map_Kd"] = part.texture
+    return out
 
 
 def _parts(cls: str, parts: dict, mtls: dict, overrides: dict) -> dict:

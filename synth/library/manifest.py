@@ -13,8 +13,8 @@ on its lowest point), ``faces`` and ``parts``: MTL material name -> ``{role, kin
 texture}``. ``role`` is a part name of the procedural asset of that class (its material is
 drawn per scene like theirs, e.g. a car's ``body``: the paint stays randomisable) or
 ``fixed`` (the model's own colour or texture); ``kind`` is a BSDF family of
-:data:`synth.scene.data.MATERIAL_KINDS`; ``color`` is the MTL's diffuse colour (linear RGB,
-as written); ``texture``: whether the part has an image texture and UVs.
+:data:`synth.scene.data.MATERIAL_KINDS`; ``color`` is the MTL's diffuse colour (as written; for a
+textured part times the texture's mean linear colour); ``texture``: whether the part has an image texture and UVs.
 
 >>> m = load_manifest()
 >>> m.package.name, len(m.assets) > 0, all(a.licence in m.licences for a in m.assets)
