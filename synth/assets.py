@@ -717,6 +717,14 @@ def _hash01(*keys: int) -> float:
     return (h & 0xFFFFFFFF) / 2**32
 
 
+def build_library(p: Mapping) -> dict[str, Mesh]:
+    """A model of the asset library (``params["asset_id"]``; :mod:`synth.library.objects`),
+    read from the installed library: its parts are MTL material names."""
+    from .library.objects import library_mesh
+
+    return library_mesh(p)
+
+
 BUILDERS: dict[str, Callable[[Mapping], dict[str, Mesh]]] = {
     "car": build_car,
     "person": build_person,
@@ -726,6 +734,7 @@ BUILDERS: dict[str, Callable[[Mapping], dict[str, Mesh]]] = {
     "street_lamp": build_street_lamp,
     "vegetation": build_vegetation,
     "building": build_building,
+    "library": build_library,
 }
 
 

@@ -231,3 +231,31 @@ def test_real_assets_stand_on_the_ground_in_metres_facing_plus_z():
                                    if spec.parts[n].role == role]).mean()
              for role in ("headlight", "taillight")}
         assert z["taillight"] < -1.0 < 1.0 < z["headlight"], (asset_id, z)
+
+
+def test_scene_summary_and_credits_name_the_library_assets():
+    from synth.library.credits import credits_text, library_asset_ids
+    from synth.library.objects import library_materials
+    from synth.scene import CameraSpec, Pose, Scene, SceneObject, make_daylight, make_street
+
+    m = load_manifest()
+    objs = []
+    for oid, asset_id in enumerate(("sh3d/scopia/suv", "sh3d/blendswap-cc-0/bench",
+                                    "sh3d/scopia/suv"), start=1):
+        spec = m.asset(asset_id)
+        objs.append(SceneObject(oid, spec.cls if spec.target else None, "library",
+                                Pose((0.0, 0.0, 10.0 * oid)), params={"asset_id": asset_id},
+                                materials=library_materials(spec, np.random.default_rng(oid))))
+    scene = Scene(tuple(objs), make_street(), make_daylight(), CameraSpec(focal_length_mm=35.0))
+    assert Scene.from_dict(scene.to_dict()) == scene
+    ids = ["sh3d/blendswap-cc-0/bench", "sh3d/scopia/suv"]
+    assert scene.summary()["library_assets"] == library_asset_ids(scene) == ids
+    plain = Scene((), make_street(), make_daylight(), CameraSpec(focal_length_mm=35.0))
+    assert "library_assets" not in plain.summary()  # procedural scenes' meta is unchanged
+    text = credits_text(m, library_asset_ids(scene))
+    attribution, courtesy = text.split("## Public domain")
+    assert m.asset("sh3d/scopia/suv").attribution in attribution
+    assert m.asset("sh3d/blendswap-cc-0/bench").attribution in courtesy
+    # A car's paint is drawn per object (randomisable); its fixed parts keep the model's.
+    a, b = (library_materials(m.asset("sh3d/scopia/suv"), np.random.default_rng(s)) for s in (1, 2))
+    assert a["firstcolor"] != b["firstcolor"] and a["chromes"] == b["chromes"]

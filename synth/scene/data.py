@@ -350,7 +350,8 @@ class Scene:
             raise InputError(f"not a valid scene description ({type(exc).__name__}: {exc})")
 
     def summary(self) -> dict:
-        """Small dict for meta files: lighting, illuminance (lux), counts per class."""
+        """Small dict for meta files: lighting, illuminance (lux), counts per class and,
+        when library models are in the scene, their asset ids (``library_assets``)."""
         counts = {c: 0 for c in CLASSES}
         distractors = 0
         for o in self.objects:
@@ -359,6 +360,8 @@ class Scene:
             else:
                 counts[o.cls] += 1
         lt = self.lighting
+        library = sorted({str(o.params["asset_id"]) for o in self.objects if o.asset == "library"})
+        extra = {"library_assets": library} if library else {}  # absent: all procedural
         return {
             "lighting": lt.kind,
             "illuminance_lux": round(lt.illuminance_lux, 4),
@@ -372,6 +375,7 @@ class Scene:
             "distractors": distractors,
             "moving": sum(1 for o in self.objects if o.moving),
             "seed": self.seed,
+            **extra,
         }
 
 
