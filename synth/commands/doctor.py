@@ -66,8 +66,8 @@ def run(args: argparse.Namespace) -> int:
 def asset_line() -> str:
     """Which assets scenes can use: the library (how many per class) or procedural only."""
     from ..library.cache import library_dir, library_status
-    from .assets import describe
     from ..library.manifest import load_manifest
+    from .assets import describe
 
     try:
         manifest = load_manifest()

@@ -28,7 +28,7 @@ def parse_properties(text: str) -> dict[str, str]:
     out: dict[str, str] = {}
     logical: list[str] = []
     for raw in text.splitlines():
-        line = raw.lstrip() if not logical else raw.lstrip()
+        line = raw.lstrip()
         if not logical and (not line or line[0] in "#!"):
             continue
         if line.endswith("\\") and not line.endswith("\\\\"):

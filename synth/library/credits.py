@@ -29,13 +29,14 @@ def credits_text(manifest: Manifest, asset_ids: Iterable[str]) -> str:
     lines = ["# Credits", "",
              "The synthetic images of this dataset were rendered by rawsight.", ""]
     if not ids:
-        return "\n".join(lines + ["No library models were used: every object is procedural "
-                                  "(synth.assets)."]) + "\n"
+        none = "No library models were used: every object is procedural (synth.assets)."
+        return "\n".join([*lines, none]) + "\n"
     specs = [manifest.asset(i) for i in ids]
     needed = [s for s in specs if manifest.licences[s.licence].get("attribution", True)]
     courtesy = [s for s in specs if s not in needed]
-    lines += [f"They show 3D models from Sweet Home 3D's furniture library (Debian package "
-              f"{manifest.package.name} {manifest.package.version}).", ""]
+    source = (f"They show 3D models from Sweet Home 3D's furniture library (Debian package "
+              f"{manifest.package.name} {manifest.package.version}).")
+    lines += [source, ""]
     if needed:
         lines += ["## Attribution required (Creative Commons Attribution)", ""]
         lines += [f"- `{s.id}`: {s.attribution}" for s in needed] + [""]

@@ -21,7 +21,7 @@ import numpy as np
 import yaml
 
 from .catalog import CATALOG_NAME, catalog_items, parse_mtl, parse_properties
-from .install import DATA_PREFIX, deb_members, model_files
+from .install import deb_members, model_files
 from .meshes import model_extent, read_obj
 
 PACKAGE = {"name": "sweethome3d-furniture", "version": "1.8-1",
@@ -30,11 +30,11 @@ PACKAGE = {"name": "sweethome3d-furniture", "version": "1.8-1",
 ARCHIVES = {
     "KatorLegaz.sh3f": ("CC-BY-3.0-US", "2003-2008, Andrew Kator & Jennifer Legaz"),
     "Reallusion.sh3f": ("CC-BY-3.0-US", "2008-2011, Reallusion <http://www.reallusion.com>"),
-    "Scopia.sh3f": ("CC-BY-3.0", "2010-2012, Scopia Visual Interfaces Systems, s.l. "
-                                 "<http://www.scopia.es>"),
+    "Scopia.sh3f": ("CC-BY-3.0", ("2010-2012, Scopia Visual Interfaces Systems, s.l. "
+                                  "<http://www.scopia.es>")),
     "BlendSwap-CC-BY.sh3f": ("CC-BY-3.0", "The BlendSwap contributors"),
-    "BlendSwap-CC-0.sh3f": ("CC0-1.0", "2014, Emmanuel PUYBARET eTeks <info@eteks.com> and "
-                                       "other contributors"),
+    "BlendSwap-CC-0.sh3f": ("CC0-1.0", ("2014, Emmanuel PUYBARET eTeks <info@eteks.com> and "
+                                        "other contributors")),
 }
 LICENCES = {
     "CC-BY-3.0": {"name": "Creative Commons Attribution 3.0 Unported",

@@ -55,10 +55,10 @@ def fetch_deb(package: PackageSpec, folder: Path, log: Callable[[str], None] = p
                          f"{package.name} {package.version} (give a .deb with --deb)")
     cmd = ["apt-get", "download", "-qq", f"{package.name}={package.version}"]
     log(f"downloading {package.name} {package.version} with apt-get")
-    ok = subprocess.run(cmd, cwd=folder, capture_output=True, text=True)
+    ok = subprocess.run(cmd, cwd=folder, capture_output=True, text=True, check=False)
     if ok.returncode != 0 and hasattr(os, "geteuid") and os.geteuid() == 0:
-        subprocess.run(["apt-get", "update", "-qq"], capture_output=True, text=True)
-        ok = subprocess.run(cmd, cwd=folder, capture_output=True, text=True)
+        subprocess.run(["apt-get", "update", "-qq"], capture_output=True, text=True, check=False)
+        ok = subprocess.run(cmd, cwd=folder, capture_output=True, text=True, check=False)
     deb = folder / package.deb
     if ok.returncode != 0 or not deb.is_file():
         last = (ok.stderr or ok.stdout or "").strip().splitlines()[-1:] or ["no output"]
