@@ -26,7 +26,7 @@ $(STAMP): pyproject.toml
 # libllvm19 when we are root and apt is there; otherwise say how and go on (the
 # renderer then falls back to the slower scalar_rgb variant).
 llvm: $(STAMP)
-	@if $(PY) -c "import sys; from synth.variant import find_libllvm; sys.exit(not find_libllvm())"; then :; \
+	@if $(PY) -c "import sys; from synth.render.variant import find_libllvm; sys.exit(not find_libllvm())"; then :; \
 	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
 	  echo "installing Debian's libllvm19 for Mitsuba's llvm_ad_rgb variant"; \
 	  (apt-get install -y -qq libllvm19 >/dev/null 2>&1 || \

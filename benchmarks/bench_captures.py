@@ -1,6 +1,6 @@
 """Images per CPU-minute of ``synth generate`` for K = 1 and K = 4 ``--captures-per-scene``.
 
-One render gives K raw captures (``synth/captures.py``): the renderer is ~99 % of an image's
+One render gives K raw captures (``synth/dataset/captures.py``): the renderer is ~99 % of an image's
 cost, so K = 4 should make nearly 4x the images for the same CPU time. Both runs render the
 same scenes (same ``--seed``, ``--n``) in fresh folders, one after the other in this run,
 after a warm-up run (the Dr.Jit kernel cache is warm for both). CPU time is that of the

@@ -8,7 +8,7 @@ that convention's constant factors: the ratio ``a(ISO) / a(100)`` is the convers
 ratio, which the profile makes ``ISO / 100``; ``b(ISO) / b(100)`` is the read noise's,
 which the profile makes ``(K^2 pre^2 + post_dn^2 + 1/12)`` relative to ISO 100. The same
 ratios are fitted here the way ``synth calibrate`` fits the model across ISOs
-(:func:`synth.calibration.sensorfit.fit_read_noise` on darktable's green ``a``, ``b``
+(:func:`synth.analysis.calibration.sensorfit.fit_read_noise` on darktable's green ``a``, ``b``
 rescaled to per-photosite DN^2 with the PPG/HH transfer factor of
 ``bench_noise_realism.py``).
 
@@ -30,7 +30,7 @@ REFERENCE = ROOT / "scenes/sensors/reference/darktable-nikon-d3200-noise.json"
 
 
 def scaling_table() -> dict:
-    from synth.sensor import SensorModel, load_profile
+    from synth.sensor.model import SensorModel, load_profile
 
     ref = json.loads(REFERENCE.read_text())
     model = SensorModel(load_profile("nikon-d3200"))

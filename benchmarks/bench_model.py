@@ -165,7 +165,7 @@ def make_full_size_dng(folder: Path) -> Path:
     """A PASCAL-RAW-sized RGGB DNG (4012 x 6034, 12 bit) with some structure."""
     import numpy as np
 
-    from synth.dng import write_dng  # benchmark helper only; detector never imports synth
+    from synth.sensor.dng import write_dng  # benchmark helper only; detector never imports synth
 
     rng = np.random.default_rng(0)
     yy, xx = np.mgrid[0:4012, 0:6034]

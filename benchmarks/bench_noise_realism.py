@@ -24,7 +24,7 @@ raw noise the HH band of a plane carries 1/4 of the pixel variance, less after d
 2. **Per photosite and per 300 x 200 benchmark site**: darktable's ``(a, b)`` divided by
    the transfer factor ``f_c`` of its measurement (HH variance / photosite variance for
    white noise through PPG, simulated here) give per-photosite ``(S, O)``; the model's
-   come from its own DNG NoiseProfile code (``synth.generate.capture_noise_profile``).
+   come from its own DNG NoiseProfile code (``synth.sensor.model.SensorModel.noise_profile``).
    The 300 x 200 frame averages ``n`` = (100, 201, 100) photosites per site
    (``--photosites-averaged area``), so darktable's per-photosite ``(S, O)`` / ``n`` is what
    a real D3200 frame averaged to that size would have (row noise is 0 in the profile).
@@ -177,16 +177,15 @@ def transfer_factors(rng: np.random.Generator, size: int = 512) -> list[float]:
 
 def model_profiles(model, iso: float, width: int, height: int, rng) -> tuple[list, list]:
     """The model's NoiseProfile (S, O per R, G, B) for single photosites and the area model."""
-    from synth.generate import capture_noise_profile
-    from synth.photosites import area_photosites
+    from synth.sensor.photosites import area_photosites
 
     p = model.profile
     photons = np.full((2, 2, 3), 10.0)
     single = model.photons_to_raw(photons, iso, EXPOSURE_TIME_S, rng, photosites_averaged=1)
     sites = area_photosites(p.width, p.height, width, height)
     binned = model.photons_to_raw(photons, iso, EXPOSURE_TIME_S, rng, photosites_averaged=sites)
-    return (capture_noise_profile(model, single, EXPOSURE_TIME_S),
-            capture_noise_profile(model, binned, EXPOSURE_TIME_S))
+    return (model.noise_profile(single, EXPOSURE_TIME_S),
+            model.noise_profile(binned, EXPOSURE_TIME_S))
 
 
 def model_darktable_fit(model, iso: float, rng, height: int = 512, width: int = 768
@@ -205,9 +204,8 @@ def model_darktable_fit(model, iso: float, rng, height: int = 512, width: int = 
 
 def flat_crosscheck(model, iso: float, rng, width: int = 300, height: int = 200) -> list[dict]:
     """Temporal variance of flat patches vs the model's NoiseProfile, single and area sites."""
-    from synth.generate import capture_noise_profile
-    from synth.photosites import area_photosites
-    from synth.sensor import cfa_channel_map
+    from synth.sensor.model import cfa_channel_map
+    from synth.sensor.photosites import area_photosites
 
     p = model.profile
     qe = np.asarray(p.colour_response)
@@ -221,7 +219,7 @@ def flat_crosscheck(model, iso: float, rng, width: int = 300, height: int = 200)
             span = (f1.white_level - f1.black_level) / f1.dn_scale
             v1 = (f1.mosaic_dn() - f1.black_level / f1.dn_scale) / span
             v2 = (f2.mosaic_dn() - f2.black_level / f2.dn_scale) / span
-            prof = capture_noise_profile(model, f1, EXPOSURE_TIME_S)
+            prof = model.noise_profile(f1, EXPOSURE_TIME_S)
             chmap = cfa_channel_map(f1.cfa_pattern, *v1.shape)
             for c in range(3):
                 sel = chmap == c
@@ -238,8 +236,8 @@ def flat_crosscheck(model, iso: float, rng, width: int = 300, height: int = 200)
 
 
 def compare(width: int = 300, height: int = 200, seed: int = 0) -> dict:
-    from synth.photosites import area_photosites
-    from synth.sensor import SensorModel, load_profile
+    from synth.sensor.model import SensorModel, load_profile
+    from synth.sensor.photosites import area_photosites
 
     rng = np.random.default_rng(seed)
     model = SensorModel(load_profile("nikon-d3200"))

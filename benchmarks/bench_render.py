@@ -92,7 +92,7 @@ def pick_scenes(cfg, kinds, limit):
 
 
 def timed_render(renderer, scene, seed, width, height, spp, out_dir):
-    from synth.render import write_render
+    from synth.render.renderer import write_render
 
     c0 = time.process_time()
     t0 = time.perf_counter()
@@ -115,9 +115,9 @@ def main() -> int:
     args = ap.parse_args()
     if args.quick:
         args.width, args.height = 300, 200
-    from synth.render import Renderer
+    from synth.render.renderer import Renderer
+    from synth.render.variant import choose_variant
     from synth.scene import load_scene_config
-    from synth.variant import choose_variant
 
     source = load_pixel_model()
     cfg = load_scene_config()

@@ -26,11 +26,11 @@ sys.path.insert(0, str(ROOT))
 
 
 def bench_share(width: int, height: int, spp: int, tmp: Path) -> None:
-    from synth.dataset import DatasetWriter
-    from synth.generate import build_job, capture_item, write_capture
-    from synth.isp import render_srgb8
-    from synth.render import Renderer
-    from synth.sensor import CameraSettings, SensorModel
+    from synth.dataset.item import build_job, capture_item, write_capture
+    from synth.dataset.writer import DatasetWriter
+    from synth.render.renderer import Renderer
+    from synth.sensor.isp import render_srgb8
+    from synth.sensor.model import CameraSettings, SensorModel
 
     job = build_job(width=width, height=height, spp=spp, seed=0)
     renderer = Renderer.from_config(job.scene_config)
@@ -81,9 +81,10 @@ def bench_share(width: int, height: int, spp: int, tmp: Path) -> None:
 
 
 def bench_sweep(width: int, height: int, spp: int, scenes: int, tmp: Path) -> None:
-    from synth.generate import build_job, generate_dataset
-    from synth.render import Renderer
-    from synth.sweep import SweepSpec, sweep
+    from synth.dataset.generate import generate_dataset
+    from synth.dataset.item import build_job
+    from synth.dataset.sweep import SweepSpec, sweep
+    from synth.render.renderer import Renderer
 
     isos = (100.0, 200.0, 400.0, 800.0, 1600.0)
     job = build_job(width=width, height=height, spp=spp, seed=0)

@@ -27,8 +27,8 @@ from typing import Any, Mapping
 from .errors import InputError
 
 CAMERA_KEYS = ("iso", "exposure_time_s", "f_number", "focal_length_mm")
-#: Unit of each setting as printed after a value ("" for none).
-CAMERA_UNITS = {"iso": "", "exposure_time_s": "s", "f_number": "", "focal_length_mm": "mm"}
+#: The unit label of each setting (plot axes, tables): ISO speed, seconds, f-number, mm.
+CAMERA_UNITS = {"iso": "ISO", "exposure_time_s": "s", "f_number": "f/", "focal_length_mm": "mm"}
 
 
 def _number(value: Any) -> float | None:

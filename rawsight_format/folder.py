@@ -42,7 +42,7 @@ SUBDIRS = ("raw", "rgb", "masks", "annotations", "meta", "splits")
 INDEX_FILES = ("coco.json", "manifest.json")
 RAW_SUFFIXES = (".dng", ".npy")
 
-#: Writes an item's raw file to the path it is given, atomically (e.g. ``synth.dng.write_dng``).
+#: Writes an item's raw file to the path it is given, atomically (e.g. ``synth.sensor.dng.write_dng``).
 RawWriter = Callable[[Path], Any]
 
 

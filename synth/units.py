@@ -1,6 +1,6 @@
 """Physical units of the radiance the renderer writes and the sensor model reads.
 
-``radiance.exr`` (and :class:`synth.render.RenderResult.radiance`) holds, per pixel and
+``radiance.exr`` (and :class:`synth.render.renderer.RenderResult.radiance`) holds, per pixel and
 channel, **spectral radiance in W m^-2 sr^-1 nm^-1, averaged over the channel's band**
 (Mitsuba's RGB-mode convention: an emitter of RGB value 1 is, roughly, a flat spectrum of
 1 W m^-2 sr^-1 nm^-1). The bands are B 400-500 nm, G 500-600 nm, R 600-700 nm, in linear

@@ -25,7 +25,7 @@ from rawsight_format.folder import DatasetFolder, npy_bytes, png_bytes
 from rawsight_format.manifest import write_id_list
 from rawsight_format.schema import CATEGORIES
 from rawsight_format.voc import VocAnnotation, VocObject
-from synth.dng import write_dng
+from synth.sensor.dng import write_dng
 
 ISOS = (100, 200, 400, 800, 1600, 3200)
 EXPOSURES = (1 / 1000, 1 / 250, 1 / 60, 1 / 15)

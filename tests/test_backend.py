@@ -1,4 +1,4 @@
-"""The render backend interface (``synth.backend``): the Mitsuba renderer declares and
+"""The render backend interface (``synth.render.backend``): the Mitsuba renderer declares and
 satisfies it, a second backend makes a dataset through it, and a backend that breaks the
 contract gets one sentence per item."""
 
@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 
 from synth import units
-from synth.backend import RenderBackend, RenderOutput, check_render_output
+from synth.dataset.generate import generate_dataset
+from synth.dataset.item import build_job
 from synth.errors import InputError
-from synth.generate import build_job, generate_dataset
-from synth.render import Renderer, RenderResult
+from synth.render.backend import RenderBackend, RenderOutput, check_render_output
+from synth.render.renderer import Renderer, RenderResult
 from synth.scene import CameraSpec, Scene, make_daylight, make_street
 
 

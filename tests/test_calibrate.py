@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from synth.calibration.calibrate import calibrate
-from synth.calibration.noise import (
+from synth.analysis.calibration.calibrate import calibrate
+from synth.analysis.calibration.noise import (
     BlockStats,
     binned_points,
     block_stats,
@@ -16,11 +16,11 @@ from synth.calibration.noise import (
     fit_noise_curve,
     rounded_floor_moments,
 )
-from synth.calibration.testframes import write_smooth_frames
+from synth.analysis.calibration.testframes import write_smooth_frames
 from synth.cli import main as synth_main
-from synth.dng import read_noise_profile
 from synth.errors import InputError
-from synth.profiles import load_profile
+from synth.sensor.dng import read_noise_profile
+from synth.sensor.profiles import load_profile
 
 ISOS = (100, 200, 400, 800, 1600, 3200, 6400)
 S_TOLERANCE, O_TOLERANCE = 0.10, 0.30
@@ -94,7 +94,7 @@ def test_profile_values_carry_files_and_residual(truth_run):
 
 
 def test_calibrated_profile_drives_generate(truth_run):
-    from synth.generate import build_job
+    from synth.dataset.item import build_job
 
     d, _, _ = truth_run
     job = build_job(sensor=str(d / "calibrated.yaml"), width=64, height=48, spp=1)

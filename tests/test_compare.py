@@ -6,10 +6,10 @@ import json
 
 import pytest
 
-from synth.calibration.testframes import write_smooth_dataset
+from synth.analysis.calibration.testframes import write_smooth_dataset
+from synth.analysis.compare import compare, read_source
 from synth.cli import main as synth_main
-from synth.compare import compare, read_source
-from synth.profiles import load_profile
+from synth.sensor.profiles import load_profile
 
 UNCHANGED_BY_LIGHT = ("clipped_black", "clipped_white", "iso", "exposure_time_s", "f_number",
                       "focal_length_mm", "classes", "box_size")

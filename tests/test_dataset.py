@@ -18,8 +18,8 @@ from detector.data.bayer import pack_rggb
 from detector.data.camera import CameraStats
 from detector.data.dataset import RawDetectionDataset, collate
 from detector.data.spec import DataSpec, build_dataset, parse_data_spec
-from rawsight_format.voc import read_voc
 from detector.errors import InputError
+from rawsight_format.voc import read_voc
 
 KEYS = ("iso", "exposure_time_s", "f_number", "focal_length_mm")
 
@@ -313,7 +313,7 @@ def test_stats_command(real_ds, tmp_path, capsys):
 
 def test_dng_reader_paths(tmp_path, realraw):
     from detector.data.dataset import read_raw_array
-    from synth.dng import write_dng
+    from synth.sensor.dng import write_dng
 
     m = np.random.default_rng(0).integers(0, 4096, (40, 60)).astype(np.uint16)
     p = write_dng(tmp_path / "a.dng", m, iso=100, exposure_time_s=0.01, f_number=4,

@@ -11,7 +11,7 @@ import pytest
 from rawsight_format import folder as format_folder
 from rawsight_format.manifest import split_ids
 from rawsight_format.schema import CATEGORIES
-from synth.dataset import DatasetWriter
+from synth.dataset.writer import DatasetWriter
 from synth.errors import InputError
 
 H, W = 24, 32

@@ -104,8 +104,8 @@ def test_the_radiance_does_not_depend_on_the_thread_count():
     per pixel and part: many pixels straddle a 16,384-lane block."""
     import drjit as dr
 
-    from synth.generate import build_job, sample_item_scene
-    from synth.render import Renderer
+    from synth.dataset.item import build_job, sample_item_scene
+    from synth.render.renderer import Renderer
 
     job = build_job(width=96, height=64, spp=50, seed=12)
     renderer = Renderer.from_config(job.scene_config, denoise=False)
@@ -125,7 +125,7 @@ def test_the_radiance_does_not_depend_on_the_thread_count():
 
 
 def test_significand_rounding_bounds_and_stability():
-    from synth.render import SIGNIFICANT_BITS, round_significand
+    from synth.render.renderer import SIGNIFICANT_BITS, round_significand
 
     x = np.random.default_rng(0).lognormal(0.0, 4.0, 20000).astype(np.float32)
     y = round_significand(x)

@@ -439,8 +439,12 @@ def test_benchmark_definition_spans_the_camera_settings():
     and the README recipe uses the seeds and sizes of the `benchmark:` section."""
     import yaml
 
-    from synth.exposure import choose_exposure, incident_equivalent_luminance, scene_illuminance_lux
-    from synth.generate import STREAM_EXPOSURE, build_job, sample_item_scene, stream_rng
+    from synth.dataset.item import STREAM_EXPOSURE, build_job, sample_item_scene, stream_rng
+    from synth.sensor.exposure import (
+        choose_exposure,
+        incident_equivalent_luminance,
+        scene_illuminance_lux,
+    )
 
     cfg_path = ROOT / "datasets" / "bench.yaml"
     bench = yaml.safe_load(cfg_path.read_text())["benchmark"]

@@ -8,9 +8,9 @@ import pytest
 import rawpy
 
 from synth.cli import main
-from synth.dng import read_noise_profile
-from synth.flatfield import analyse_flatfield
-from synth.sensor import SensorModel, load_profile
+from synth.sensor.dng import read_noise_profile
+from synth.sensor.flatfield import analyse_flatfield
+from synth.sensor.model import SensorModel, load_profile
 
 
 @pytest.fixture(scope="module")

@@ -39,8 +39,8 @@ def test_bad_camera_values_are_one_sentence_naming_the_key(value):
 def test_every_reader_of_camera_values_takes_a_fraction():
     from detector.data.camera import camera_vector
     from detector.engine.evaluate import parse_bins
-    from synth.exposure import parse_exposure_config
-    from synth.sweep import parse_values
+    from synth.dataset.sweep import parse_values
+    from synth.sensor.exposure import parse_exposure_config
 
     cam = {"iso": np.float32(400), "exposure_time_s": "1/500", "f_number": 8,
            "focal_length_mm": np.float64(35)}
@@ -134,7 +134,7 @@ def test_atomic_path_leaves_the_old_file_or_the_new(tmp_path):
 def test_synth_and_the_fixtures_write_the_same_format(tmp_path):
     from fixtures_canonical import make_canonical_dataset
 
-    from synth.dataset import DatasetWriter
+    from synth.dataset.writer import DatasetWriter
 
     fixture = make_canonical_dataset(tmp_path / "fixture", n=3, size=(24, 32))
     writer = DatasetWriter(tmp_path / "synth")
@@ -164,7 +164,7 @@ def test_masks_are_part_of_an_item(tmp_path):
     """An item's mask is committed with it, counts for completeness, is removed with a
     partial item, and an item rewritten without a mask loses the stale one."""
     from rawsight_format.masks import read_mask
-    from synth.dataset import DatasetWriter
+    from synth.dataset.writer import DatasetWriter
 
     writer = DatasetWriter(tmp_path / "d")
     ids = np.zeros((24, 32), np.uint16)
@@ -255,3 +255,36 @@ def test_only_the_format_package_renames_files_or_writes_the_format():
     inside = {h for p in (ROOT / "rawsight_format").rglob("*.py") for h in calls_and_imports(p)}
     assert {"os.replace", "import xml.etree.ElementTree", "the format name",
             "the rawsight version lookup"} <= inside
+
+
+# --------------------------------------------------------------------------- YAML files
+
+
+def test_one_yaml_reader_for_profiles_scene_configs_and_experiments(tmp_path):
+    import detector.experiment.runner as experiment
+    import synth.scene.config as scene_config
+    import synth.sensor.profiles as profiles
+    from rawsight_format.yamlio import read_yaml
+
+    # the three readers are the one guarded reader
+    assert scene_config.read_yaml is profiles.read_yaml is experiment.read_yaml is read_yaml
+    bad = {"latin1.yaml": "name: caf\xe9\n".encode("latin-1"),
+           "deep.yaml": b"[" * 20000,
+           "broken.yaml": b"camera: [1, 2\n"}
+    expected = {"latin1.yaml": "not a UTF-8 text file, so not a scene config",
+                "deep.yaml": "not valid YAML (nested too deeply)",
+                "broken.yaml": "not valid YAML (line 2): expected ',' or ']'"}
+    for name, data in bad.items():
+        (tmp_path / name).write_bytes(data)
+        with pytest.raises(InputError) as err:
+            read_yaml(tmp_path / name, "scene config")
+        message = str(err.value)
+        assert message.startswith(f"{tmp_path / name}: {expected[name]}") and "\n" not in message
+    with pytest.raises(InputError, match="cannot read the experiment file .No such file"):
+        read_yaml(tmp_path / "missing.yaml", "experiment file")
+    with pytest.raises(InputError, match="so not an experiment file"):
+        read_yaml(tmp_path / "latin1.yaml", "experiment file")
+    with pytest.raises(InputError, match="latin1.yaml: not a UTF-8 text file, so not a sensor"):
+        profiles.load_profile(tmp_path / "latin1.yaml")
+    (tmp_path / "empty.yaml").write_text("")
+    assert read_yaml(tmp_path / "empty.yaml", "scene config") is None

@@ -201,7 +201,7 @@ def test_header_claiming_a_huge_image_is_refused_before_decoding(tmp_path, capfd
     from detector.data.dataset import read_raw_array
     from detector.data.rawio import downsample_raw_file
     from detector.errors import InputError
-    from synth.dng import write_dng
+    from synth.sensor.dng import write_dng
 
     path = write_dng(tmp_path / "huge.dng", np.full((40, 60), 100, np.uint16), iso=100,
                      exposure_time_s=0.01, f_number=4, focal_length_mm=50)
@@ -275,8 +275,8 @@ def test_corrupted_scene_configs_and_sensor_profiles_are_one_sentence_each(tmp_p
     """``synth`` reading its own YAML: the shipped scene config and sensor profiles,
     corrupted, are :class:`synth.errors.InputError` naming the file, or load."""
     from synth.errors import InputError
-    from synth.profiles import load_profile
     from synth.scene import load_scene_config
+    from synth.sensor.profiles import load_profile
 
     scenes = Path(__file__).resolve().parents[1] / "scenes"
     sources = [(scenes / "street.yaml", load_scene_config)]

@@ -2,7 +2,7 @@
 
 The byte-identity tests use the real Mitsuba renderer at tiny sizes (32 x 24, 2 spp);
 orchestration details (render counts of sweep kinds, failure reporting) also run with a
-small stand-in renderer that follows the ``synth.render.Renderer`` contract.
+small stand-in renderer that follows the ``synth.render.renderer.Renderer`` contract.
 """
 
 from __future__ import annotations
@@ -21,9 +21,10 @@ import pytest
 
 from synth import units
 from synth.cli import main
+from synth.dataset.generate import generate_dataset
+from synth.dataset.item import build_job, item_seed
+from synth.dataset.sweep import SweepSpec, sweep
 from synth.errors import InputError
-from synth.generate import build_job, generate_dataset, item_seed
-from synth.sweep import SweepSpec, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ["--width", "32", "--height", "24", "--spp", "2", "--seed", "5", "--quiet"]
@@ -129,7 +130,7 @@ def test_ray_gives_the_same_bytes(clean, tmp_path):
 
 
 def test_iso_sweep_renders_each_scene_once(tmp_path):
-    from synth.render import Renderer
+    from synth.render.renderer import Renderer
 
     job = build_job(width=32, height=24, spp=2, seed=5)
     renderer = Renderer.from_config(job.scene_config)
@@ -251,7 +252,7 @@ def test_ray_missing_says_how_to_install(monkeypatch):
         return real_import(name, *args, **kwargs)
 
     monkeypatch.setattr(builtins, "__import__", no_ray)
-    from synth.generate import import_ray
+    from synth.dataset.runner import import_ray
 
     with pytest.raises(InputError, match=r"pip install 'rawsight\[distributed\]'"):
         import_ray()

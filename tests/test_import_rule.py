@@ -5,6 +5,13 @@ Every module of ``synth/``, ``detector/`` and ``rawsight_format/`` is parsed wit
 ``importlib.import_module("...")`` / ``__import__("...")`` calls with a constant name are
 collected. synth may not import detector, detector may not import synth, and the format
 package imports neither.
+
+Inside synth, the rooms follow the stages data flows through (README.md, "Layout"):
+``synth.errors`` / ``synth.units`` (the base) <- ``synth.scene`` <- ``synth.render``; the base
+<- ``synth.sensor`` (pure numpy: no scenes, no renders); all of them <- ``synth.dataset``;
+``synth.analysis`` reads files with the sensor package (and writes its test datasets with
+``synth.dataset.writer``); only ``synth.commands`` and ``synth.cli`` import everything. And no
+module imports itself back through others (no import circles, function-level imports counted).
 """
 
 from __future__ import annotations
@@ -66,21 +73,160 @@ def test_synth_and_detector_do_not_import_each_other():
     assert violations() == []
 
 
+# --------------------------------------------------------------------------- synth's rooms
+
+#: Each room of synth and the rooms it may import (its own room always).
+ROOMS = {
+    "synth.base": set(),
+    "synth.scene": {"synth.base"},
+    "synth.render": {"synth.base", "synth.scene"},
+    "synth.sensor": {"synth.base"},
+    "synth.dataset": {"synth.base", "synth.scene", "synth.render", "synth.sensor"},
+    "synth.analysis": {"synth.base", "synth.sensor", "synth.dataset.writer"},
+    "synth.commands": {"synth.base", "synth.scene", "synth.render", "synth.sensor",
+                       "synth.dataset", "synth.analysis"},
+}
+BASE_MODULES = ("synth", "synth.errors", "synth.units")
+
+
+def room_of(module: str) -> str | None:
+    """The room of a synth module (``synth.cli`` is the commands'), None outside synth.
+
+    >>> room_of("synth.sensor.dng"), room_of("synth.units"), room_of("numpy")
+    ('synth.sensor', 'synth.base', None)
+    """
+    if module in BASE_MODULES:
+        return "synth.base"
+    if module == "synth.cli":
+        return "synth.commands"
+    for room in ROOMS:
+        if module == room or module.startswith(room + "."):
+            return room
+    return None
+
+
+def module_graph(packages=PACKAGES) -> dict[str, list[tuple[int, str]]]:
+    """Every module of ``packages`` -> ``(line, module of this repository it imports)``.
+
+    ``from PKG import NAME`` counts as ``PKG.NAME`` when that is a module, else as ``PKG``.
+    """
+    modules = {module_name(path): path for package in packages
+               for path in sorted((ROOT / package).rglob("*.py"))}
+    graph = {}
+    for name, path in modules.items():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        is_package = path.name == "__init__.py"
+        edges = set(imported_modules(path.read_text(encoding="utf-8"), name, is_package))
+        for node in ast.walk(tree):  # from PKG import MODULE, ...: the modules, not PKG
+            if isinstance(node, ast.ImportFrom):
+                base = imported_modules(ast.unparse(node), name, is_package)[0][1]
+                submodules = [f"{base}.{a.name}" for a in node.names
+                              if f"{base}.{a.name}" in modules]
+                edges |= {(node.lineno, m) for m in submodules}
+                if len(submodules) == len(node.names):
+                    edges.discard((node.lineno, base))
+        graph[name] = sorted({(ln, n) for ln, n in edges if n in modules and n != name})
+    return graph
+
+
+def room_violations(graph) -> list[str]:
+    out = []
+    for module, edges in graph.items():
+        room = room_of(module)
+        if room is None:
+            continue
+        allowed = ROOMS[room] | {room}
+        for line, imported in edges:
+            target = room_of(imported)
+            if target is None or target in allowed or any(
+                    imported == a or imported.startswith(a + ".") for a in allowed):
+                continue
+            out.append(f"{module}:{line} ({room}) imports {imported} ({target})")
+    return out
+
+
+def import_cycles(graph) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), each sorted."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for _, w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_synth_rooms_import_only_the_rooms_below_them():
+    graph = module_graph(("synth",))
+    assert room_violations(graph) == []
+    # every module is in a room, and every room holds modules (the table is not stale)
+    assert all(room_of(m) for m in graph)
+    assert {room_of(m) for m in graph} == set(ROOMS)
+
+
+def test_the_room_rule_can_fail():
+    graph = module_graph(("synth",))
+    # the sensor package reading a scene, scene reaching for the dataset writer: both caught
+    graph["synth.sensor.exposure"] = [*graph["synth.sensor.exposure"], (1, "synth.scene.data")]
+    graph["synth.scene.sampler"] = [*graph["synth.scene.sampler"], (2, "synth.dataset.item")]
+    graph["synth.render.labels"] = [*graph["synth.render.labels"], (3, "synth.sensor")]
+    assert room_violations(graph) == [
+        "synth.render.labels:3 (synth.render) imports synth.sensor (synth.sensor)",
+        "synth.scene.sampler:2 (synth.scene) imports synth.dataset.item (synth.dataset)",
+        "synth.sensor.exposure:1 (synth.sensor) imports synth.scene.data (synth.scene)"]
+
+
+@pytest.mark.parametrize("package", ["synth", "rawsight_format"])
+def test_no_import_circles(package):
+    graph = module_graph((package,))
+    assert import_cycles(graph) == []
+
+
+def test_the_circle_check_sees_a_circle_and_from_package_import_module():
+    graph = module_graph(("synth",))
+    # ``from .. import units`` in synth.sensor.profiles is an edge to synth.units
+    assert "synth.units" in {n for _, n in graph["synth.sensor.profiles"]}
+    # the circle this layout ended: captures <-> the per-item pipeline
+    graph["synth.dataset.item"] = [*graph["synth.dataset.item"], (1, "synth.dataset.captures")]
+    assert ["synth.dataset.captures", "synth.dataset.item"] in [
+        c for c in import_cycles(graph) if len(c) == 2]
+
+
 def test_the_scanner_sees_every_kind_of_import():
     source = '''
 import numpy
 import detector.rawmeta as rm
-from synth.dng import write_dng
+from synth.sensor.dng import write_dng
 
 def late():
     from ..data import CATEGORIES
     from . import camera
-    importlib.import_module("synth.generate")
+    importlib.import_module("synth.dataset.generate")
     __import__("detector")
 '''
     names = [n for _, n in imported_modules(source, "detector.engine.train")]
-    assert names == ["numpy", "detector.rawmeta", "synth.dng", "detector.data",
-                     "detector.engine", "synth.generate", "detector"]
+    assert names == ["numpy", "detector.rawmeta", "synth.sensor.dng", "detector.data",
+                     "detector.engine", "synth.dataset.generate", "detector"]
     assert [n for _, n in imported_modules("from . import errors", "synth", True)] == \
         ["synth"]
 

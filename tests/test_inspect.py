@@ -11,7 +11,7 @@ import pytest
 
 from detector.cli import main as detector_main
 from rawsight_format.rawmeta import read_raw_metadata
-from synth.dng import write_dng
+from synth.sensor.dng import write_dng
 
 
 def run_inspect(*args: str) -> subprocess.CompletedProcess:

@@ -60,7 +60,7 @@ def _bench():
 
 @pytest.fixture(scope="module")
 def setup():
-    from synth.sensor import SensorModel, load_profile
+    from synth.sensor.model import SensorModel, load_profile
 
     bench = _bench()
     model = SensorModel(load_profile("nikon-d3200"))
@@ -110,7 +110,7 @@ def test_read_noise_offset_per_photosite(setup, iso):
 @pytest.mark.parametrize("iso", sorted(DARKTABLE_D3200))
 def test_benchmark_frame_noise_at_ten_percent(setup, iso):
     """300 x 200, area model: the mean of n green photosites, darktable's per photosite / n."""
-    from synth.photosites import area_photosites
+    from synth.sensor.photosites import area_photosites
 
     _, model, f = setup
     p = model.profile

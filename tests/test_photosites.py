@@ -1,4 +1,4 @@
-"""Binned output sites (synth.photosites), DNG identity/levels, several captures per render."""
+"""Binned output sites (synth.sensor.photosites), DNG identity/levels, several captures per render."""
 
 from __future__ import annotations
 
@@ -7,9 +7,14 @@ import json
 import numpy as np
 import pytest
 
-from synth.photosites import (Digitiser, area_photosites, mean_of_photosites, parse_photosites,
-                              photosite_moments)
-from synth.sensor import SensorModel, load_profile
+from synth.sensor.model import SensorModel, load_profile
+from synth.sensor.photosites import (
+    Digitiser,
+    area_photosites,
+    mean_of_photosites,
+    parse_photosites,
+    photosite_moments,
+)
 
 
 @pytest.fixture(scope="module")
@@ -68,8 +73,8 @@ def test_moments_match_a_per_photosite_simulation(d3200, black, mu):
 def test_binned_frame_is_stored_scaled_and_rawpy_reads_every_level(tmp_path):
     import rawpy
 
-    from synth.dng import read_noise_profile, write_dng
-    from synth.sensor import CameraSettings
+    from synth.sensor.dng import read_noise_profile, write_dng
+    from synth.sensor.model import CameraSettings
 
     model = SensorModel(load_profile("nikon-d3200"))
     sites = area_photosites(6016, 4000, 96, 64)
@@ -93,7 +98,8 @@ def test_binned_frame_is_stored_scaled_and_rawpy_reads_every_level(tmp_path):
 def test_captures_per_scene_ids_splits_resume(tmp_path):
     from test_generate import StandInRenderer, tree
 
-    from synth.generate import build_job, generate_dataset
+    from synth.dataset.generate import generate_dataset
+    from synth.dataset.item import build_job
 
     job = build_job(width=32, height=24, spp=2, seed=5, captures_per_scene=3)
     a = generate_dataset(job, tmp_path / "a", 4, renderer=StandInRenderer(), progress=False)

@@ -35,7 +35,7 @@ def checkpoints(tmp_path_factory):
 @pytest.fixture(scope="module")
 def full_size_dng(tmp_path_factory):
     """A 'full-size' RGGB raw file whose paper crop + 10x down-sampling gives 40 x 60."""
-    from synth.dng import write_dng
+    from synth.sensor.dng import write_dng
 
     rng = np.random.default_rng(0)
     mosaic = rng.integers(200, 3000, (412, 634)).astype(np.uint16)

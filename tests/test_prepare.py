@@ -20,7 +20,7 @@ from detector.errors import InputError
 from rawsight_format.manifest import split_ids
 from rawsight_format.rawmeta import read_raw_metadata
 from rawsight_format.voc import parse_voc, read_voc, voc_xml
-from synth.dng import write_dng
+from synth.sensor.dng import write_dng
 
 GOOD = ("2014_000001", "2014_000061", "2014_000111")
 

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from synth import assets
 from synth.cli import main
-from synth.render import Renderer, read_exr, write_render
+from synth.render import assets
+from synth.render.renderer import Renderer, read_exr, write_render
 from synth.scene import (
     CameraSpec,
     Lighting,
@@ -176,7 +176,7 @@ def test_difficult_and_dropped_do_not_depend_on_the_resolution(default_renders):
     """The same instance image at twice the resolution (each pixel 2 x 2) keeps the same
     labels and the same difficult flags: the thresholds are fractions of the frame (only the
     4-pixel floor of labels.MIN_LABEL_PIXELS is absolute)."""
-    from synth.labels import compute_labels
+    from synth.render.labels import compute_labels
 
     compared = 0
     for scene, res in default_renders:

@@ -11,9 +11,9 @@ import math
 import numpy as np
 import pytest
 
-from synth import assets, sky
 from synth.errors import InputError
-from synth.labels import footprint, instance_boxes, rasterize_triangles, view_pose
+from synth.render import assets
+from synth.render.labels import footprint, instance_boxes, rasterize_triangles, view_pose
 from synth.scene import (
     CLASSES,
     DEFAULT_CONFIG_PATH,
@@ -27,6 +27,7 @@ from synth.scene import (
     make_daylight,
     make_street,
     sample_scene,
+    sky,
     validate_config,
 )
 from synth.units import luminance_cd_m2

@@ -13,11 +13,25 @@ import pytest
 
 from synth import units
 from synth.errors import InputError
-from synth.exposure import (F_NUMBER_THIRDS, ISO_THIRDS, SHUTTER_THIRDS_S, choose_exposure,
-                            ev100_from_luminance, exposure_value, meter_luminance,
-                            parse_exposure_config, check_rule_against_profile)
-from synth.sensor import (CFA_PATTERNS, CameraSettings, SensorModel, available_profiles,
-                          cfa_channel_map, load_profile)
+from synth.sensor.exposure import (
+    F_NUMBER_THIRDS,
+    ISO_THIRDS,
+    SHUTTER_THIRDS_S,
+    check_rule_against_profile,
+    choose_exposure,
+    ev100_from_luminance,
+    exposure_value,
+    meter_luminance,
+    parse_exposure_config,
+)
+from synth.sensor.model import (
+    CFA_PATTERNS,
+    CameraSettings,
+    SensorModel,
+    available_profiles,
+    cfa_channel_map,
+    load_profile,
+)
 
 PROFILES = available_profiles()
 SUN_LUX = 100_000.0  # clear-sky midday sun + sky on a horizontal card
@@ -219,6 +233,37 @@ def test_averaging_photosites_lowers_noise_by_its_square_root():
     assert var[25] == pytest.approx(var[1] / 25, rel=0.15)
 
 
+@pytest.mark.parametrize("photosites", [1, (4, 8, 4)])
+def test_the_one_analytic_noise_is_what_dark_frames_show_and_what_the_dng_says(photosites):
+    import dataclasses
+
+    from synth.sensor.flatfield import site_nominal
+
+    # the D3200 with some row noise, so that every term of the variance is in play
+    model = SensorModel(dataclasses.replace(load_profile("nikon-d3200"), row_noise_e=1.0))
+    iso, t_s, size = 1600, 0.05, 192
+    a, b = (model.photons_to_raw(np.zeros((size, size, 3)), iso, t_s, np.random.default_rng(s),
+                                 black_level=200, photosites_averaged=photosites) for s in (1, 2))
+    noise = model.site_noise(iso, t_s, a.photosites, a.dn_scale)
+    dark = noise.dark_variance_dn2()
+    for c in (0, 1, 2):  # R, G, B: temporal variance of a dark site from a frame difference
+        ch = cfa_channel_map("RGGB", size, size) == c
+        measured = 0.5 * (a.mosaic_dn()[ch] - b.mosaic_dn()[ch]).var()
+        # sampling error of a variance: 2 / N of the sites, and of the row share 2 / rows
+        row_share = noise.gain_dn_per_e ** 2 * noise.row_noise_e2[c] / dark[c]
+        rel_sd = math.sqrt(2.0 / ch.sum() + row_share ** 2 * 2.0 / (size // 2))
+        assert measured == pytest.approx(dark[c], rel=4 * rel_sd)
+    # the DNG NoiseProfile and flatfield's nominal are that one variance, normalised or not
+    tag = model.noise_profile(a, t_s)
+    span = (a.white_level - a.black_level) / a.dn_scale
+    gains = noise.site_gain_dn_per_e()
+    assert tag[0::2] == pytest.approx([g / span for g in gains], rel=1e-12)
+    assert tag[1::2] == pytest.approx([d / span ** 2 for d in dark], rel=1e-12)
+    nominal = site_nominal(model, a.photosites, iso, t_s, a.dn_scale)
+    assert [nominal["dark_variance_dn2"][c] for c in "RGB"] == list(dark)
+    assert [nominal["gain_dn_per_e"][c] for c in "RGB"] == list(gains)
+
+
 def test_bad_physical_inputs_are_clear_errors():
     model = model_of("nikon-d3200")
     cam = CameraSettings(100, 0.01, 8, 35)
@@ -303,7 +348,7 @@ def test_dng_round_trip_through_rawpy_and_detector_inspect(tmp_path):
     import rawpy
 
     from rawsight_format.rawmeta import read_raw_metadata
-    from synth.dng import write_dng
+    from synth.sensor.dng import write_dng
 
     model = model_of("nikon-d3200")
     p = model.profile
@@ -328,7 +373,7 @@ def test_dng_round_trip_through_rawpy_and_detector_inspect(tmp_path):
 
 
 def test_isp_renders_grey_as_neutral_and_colours_as_themselves():
-    from synth.isp import render_srgb8
+    from synth.sensor.isp import render_srgb8
 
     model = model_of("nikon-d3200")
     p = model.profile

@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from synth.errors import InputError
-from synth.variant import choose_variant, find_libllvm, llvm_major_version
+from synth.render.variant import choose_variant, find_libllvm, llvm_major_version
 
 
 def test_no_llvm_picks_scalar(monkeypatch):

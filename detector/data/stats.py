@@ -15,14 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from rawsight_format.camera import CAMERA_KEYS
+from rawsight_format.camera import CAMERA_KEYS, CAMERA_UNITS
 from rawsight_format.schema import CATEGORIES
 
 from ..errors import InputError
 
 SIZE_BUCKETS = (("small", 0.0, 32.0 ** 2), ("medium", 32.0 ** 2, 96.0 ** 2),
                 ("large", 96.0 ** 2, math.inf))
-CAMERA_UNITS = {"iso": "ISO", "exposure_time_s": "s", "f_number": "f/", "focal_length_mm": "mm"}
 
 
 def size_bucket(area: float) -> str:

@@ -31,6 +31,7 @@ from typing import Any, Mapping, Sequence
 
 from rawsight_format.atomic import atomic_write_text
 from rawsight_format.version import rawsight_version
+from rawsight_format.yamlio import read_yaml
 
 from ..errors import InputError
 from .presets import PER_RUN_FIELDS, RECIPE_EXTRA_KEYS, RUNTIME_FIELDS, kind_train_fields
@@ -50,23 +51,6 @@ def dump_yaml(obj: Any) -> str:
     import yaml
 
     return yaml.safe_dump(obj, sort_keys=False, default_flow_style=None, allow_unicode=True)
-
-
-def read_yaml(path: Path, what: str) -> Any:
-    import yaml
-
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file ({what})") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read the {what} ({exc.strerror or exc})") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = f" (line {mark.line + 1})" if mark is not None else ""
-        raise InputError(f"{path}: not valid YAML{line}") from None
 
 
 def read_json_file(path: Path, what: str) -> Any:

@@ -7,7 +7,7 @@ model: NIKON D3200
 description: >-
   24.2 MP DX CMOS (23.2 x 15.4 mm, 3.85 um), 12-bit raw, with the AF-S DX 18-55mm
   f/3.5-5.6G VR kit lens. ISO is calibrated so that the model's ISO 12232 saturation-based
-  speed equals the nominal ISO (synth.sensor.SensorModel.saturation_iso).
+  speed equals the nominal ISO (synth.sensor.model.SensorModel.saturation_iso).
 
 resolution:
   value: [6016, 4000]
@@ -59,7 +59,7 @@ quantum_efficiency_green:
   source: >-
     assumption: mean QE of the green channel over 500-600 nm (peak ~0.5 near 530 nm for
     2012 front-side-illuminated APS-C CMOS). The full 3 x 3 colour response is derived from
-    color_matrix so that camera RGB = ColorMatrix @ XYZ (synth.sensor.colour_response_from_matrix)
+    color_matrix so that camera RGB = ColorMatrix @ XYZ (synth.sensor.profiles.colour_response_from_matrix)
 full_well_e:
   value: 24000
   source: >-

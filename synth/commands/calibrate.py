@@ -41,7 +41,7 @@ def print_summary(summary: dict) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..calibration.calibrate import calibrate
+    from ..analysis.calibration.calibrate import calibrate
     from ..errors import InputError
 
     if args.block < 2:

@@ -27,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..compare import compare
+    from ..analysis.compare import compare
     from ..errors import InputError
 
     if args.min_images < 1 or args.block < 2:

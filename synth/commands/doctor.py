@@ -7,7 +7,7 @@ import importlib
 import os
 import platform
 
-from ..variant import choose_variant
+from ..render.variant import choose_variant
 
 PACKAGES = ("torch", "torchvision", "mitsuba", "drjit", "rawpy", "numpy")
 
@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     choice = choose_variant()
     mitsuba_line = "not checked"
     if not args.no_import:
-        from ..variant import load_mitsuba
+        from ..render.variant import load_mitsuba
 
         try:
             mi, choice = load_mitsuba(choice)

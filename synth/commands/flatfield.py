@@ -52,9 +52,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from ..flatfield import analyse_flatfield, write_flatfield
-    from ..generate import check_output_folder
-    from ..sensor import SensorModel, load_profile
+    from ..dataset.generate import check_output_folder
+    from ..sensor.flatfield import analyse_flatfield, write_flatfield
+    from ..sensor.model import SensorModel, load_profile
 
     profile = load_profile(args.sensor)
     SensorModel(profile).check_iso(args.iso)
@@ -62,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     size = parse_size(args.size)
     if args.seed < 0:
         raise InputError(f"--seed must be non-negative, got {args.seed}")
-    from ..photosites import parse_photosites
+    from ..sensor.photosites import parse_photosites
 
     parse_photosites(args.photosites_averaged)  # a clear error before anything is written
     check_output_folder(Path(args.out))

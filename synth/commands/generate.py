@@ -39,7 +39,7 @@ def add_common_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def build_job_from_args(args: argparse.Namespace):
-    from ..generate import build_job
+    from ..dataset.item import build_job
 
     return build_job(sensor=args.sensor, config_path=args.config, width=args.width,
                      height=args.height, spp=args.spp, seed=args.seed,
@@ -64,7 +64,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..generate import generate_dataset
+    from ..dataset.generate import generate_dataset
 
     if args.n is None or args.n < 1:
         raise InputError(f"--n must be a positive integer, got {args.n}")

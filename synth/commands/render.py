@@ -28,7 +28,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--height", type=int, default=400, help="image height, px (default 400)")
     p.add_argument("--spp", type=int, default=64, help="samples per pixel (default 64)")
     p.add_argument("--variant", default=None,
-                   help="Mitsuba variant (default: synth.variant.choose_variant)")
+                   help="Mitsuba variant (default: synth.render.variant.choose_variant)")
     p.add_argument("--no-denoise", action="store_true", help="skip Open Image Denoise")
     p.set_defaults(func=run)
 
@@ -36,9 +36,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from ..render import MAX_SIDE_PX, MAX_SPP, Renderer, write_render
+    from ..render.renderer import MAX_SIDE_PX, MAX_SPP, Renderer, write_render
+    from ..render.variant import KNOWN_VARIANTS, choose_variant
     from ..scene import load_scene_config, sample_scene
-    from ..variant import KNOWN_VARIANTS, choose_variant
 
     # Validate everything before anything is written.
     if args.seed < 0 or args.seed >= 2**63:

@@ -40,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..sweep import SweepSpec, parse_values, sweep
+    from ..dataset.sweep import SweepSpec, parse_values, sweep
 
     spec = SweepSpec(param=args.param, values=parse_values(args.values, args.param),
                      pair=args.pair, rerender=args.rerender, base_iso=args.base_iso,

@@ -3,7 +3,7 @@
 - :mod:`synth.scene.config`: the scene config's schema, defaults, validation and loading
   (:func:`load_scene_config`, :func:`validate_config`);
 - :mod:`synth.scene.data`: a :class:`Scene` as plain, JSON-able data (objects, street,
-  lighting, camera; no Mitsuba), what a render backend (:class:`synth.backend.RenderBackend`)
+  lighting, camera; no Mitsuba), what a render backend (:class:`synth.render.backend.RenderBackend`)
   reads;
 - :mod:`synth.scene.sampler`: :func:`sample_scene`, which draws a scene from a config with
   ONE seeded ``numpy.random.Generator`` (helped by :mod:`synth.scene.objects`, each

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from rawsight_format.yamlio import read_yaml
+
 from ..errors import InputError
 
 DEFAULT_CONFIG_PATH = Path(__file__).resolve().parents[2] / "scenes" / "street.yaml"
@@ -302,27 +304,12 @@ def load_scene_config(path: str | Path | None = None) -> dict:
     installed. Bad values raise :class:`synth.errors.InputError` naming the file, the key,
     the value and the allowed range.
     """
-    import yaml
-
     if path is None:
         if not DEFAULT_CONFIG_PATH.is_file():
             return validate_config(default_config(), "built-in defaults")
         path = DEFAULT_CONFIG_PATH
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read the scene config ({exc.strerror or exc})")
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a UTF-8 text file, so not a scene config") from None
-    try:
-        data = yaml.safe_load(text)
-    except RecursionError:
-        raise InputError(f"{path}: not valid YAML (nested too deeply)") from None
-    except yaml.YAMLError as exc:
-        line = getattr(getattr(exc, "problem_mark", None), "line", None)
-        where = f" (line {line + 1})" if line is not None else ""
-        raise InputError(f"{path}: not valid YAML{where}")
+    data = read_yaml(path, "scene config")
     if data is None:
         data = {}
     return validate_config(data, str(path))

@@ -4,7 +4,7 @@ A :class:`Scene` holds everything needed to render one image: the objects (cars,
 bicycles and distractors, each with a 1-based instance id, class, pose, velocity, shape
 parameters and materials), the street, the lighting and the camera (:class:`CameraSpec`,
 physical units). It is JSON-able (:meth:`Scene.to_dict` / :meth:`Scene.from_dict`); a
-render backend (:class:`synth.backend.RenderBackend`, for instance the Mitsuba one in
+render backend (:class:`synth.render.backend.RenderBackend`, for instance the Mitsuba one in
 :mod:`synth.render`) reads it.
 
 World frame: metres, ``y`` up, the street runs along ``z``, the camera starts near
@@ -26,8 +26,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import sky as skymod
 from ..errors import InputError
+from . import sky as skymod
 from .config import is_finite_number
 
 CLASSES = ("car", "person", "bicycle")
@@ -77,7 +77,7 @@ class Pose:
 @dataclass(frozen=True)
 class SceneObject:
     """One object. ``cls`` is a target class or None (distractor); ``asset`` names the
-    mesh builder in :mod:`synth.assets` and ``params`` its shape parameters; ``materials``
+    mesh builder in :mod:`synth.render.assets` and ``params`` its shape parameters; ``materials``
     maps the asset's part names to materials. ``rides``: for a rider, the bicycle's id."""
 
     id: int

@@ -24,8 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import sky as skymod
 from ..units import radiance_from_luminance
+from . import sky as skymod
 from .data import CameraSpec, Lighting, Material, Pose, Scene, SceneObject, SpotLight, Street
 from .objects import (
     bicycle_materials,

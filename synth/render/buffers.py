@@ -2,7 +2,7 @@
 Mitsuba: a scene's meshes grouped into shading and emitter slots, their per-vertex
 attributes, the emitters' sampling weights, the sky map and the merged id mesh.
 
-:class:`synth.render.Renderer` copies these numpy buffers into its loaded Mitsuba scene
+:class:`synth.render.renderer.Renderer` copies these numpy buffers into its loaded Mitsuba scene
 (see its module docstring). World metres; colours linear RGB; radiance in
 :data:`synth.units.RADIANCE_UNIT`.
 
@@ -24,10 +24,10 @@ import math
 
 import numpy as np
 
+from ..scene import MATERIAL_KINDS
+from ..scene import sky as skymod
+from ..units import K_LUMINANCE, luminance_cd_m2
 from . import assets
-from . import sky as skymod
-from .scene import MATERIAL_KINDS
-from .units import K_LUMINANCE, luminance_cd_m2
 
 SKY_TEXELS = (128, 256)  # (height, width) of the sky map
 NEAR_EMITTER_M = 40.0  # emitters closer than this to the camera are sampled more often

@@ -30,24 +30,21 @@ from typing import Any, Sequence
 from rawsight_format.camera import CAMERA_KEYS, parse_camera_value
 from rawsight_format.jsonio import write_json
 
-from .backend import RenderBackend
-from .dataset import DatasetWriter
-from .errors import InputError
-from .generate import (
-    STATE_FILE,
+from ..errors import InputError
+from ..render.backend import RenderBackend
+from ..sensor.model import SensorModel
+from .generate import STATE_FILE, check_output_folder, prepare_folder
+from .item import (
     Job,
     capture_item,
-    check_output_folder,
-    import_ray,
     item_id,
     limit_threads,
-    prepare_folder,
     renderer_for,
-    run_tasks,
     sample_item_scene,
     write_capture,
 )
-from .sensor import SensorModel
+from .runner import import_ray, run_tasks
+from .writer import DatasetWriter
 
 SWEEP_PARAMS = CAMERA_KEYS
 SWEEP_FILE = "sweep.json"

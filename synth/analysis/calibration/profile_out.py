@@ -22,8 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
-from ..profiles import load_profile
+from rawsight_format.yamlio import read_yaml
+
+from ...errors import InputError
+from ...sensor.profiles import load_profile
 from .rawfile import RawImage
 from .sensorfit import FittedValue, IsoCurves
 
@@ -88,7 +90,7 @@ def file_fields(images: Sequence[RawImage], base_data: Mapping[str, Any]) -> dic
 def usable_matrix(cm: np.ndarray, base_data: Mapping[str, Any]) -> bool:
     """Whether a file's colour matrix gives the model a physical colour response with the
     base's green QE (else the base's matrix stays: the model cannot use negative QE)."""
-    from ..profiles import colour_response_from_matrix
+    from ...sensor.profiles import colour_response_from_matrix
 
     if abs(np.linalg.det(cm.reshape(3, 3))) < 1e-9 or "colour_response" in base_data:
         return False
@@ -135,9 +137,7 @@ def build_profile(images: Sequence[RawImage], curves: Mapping[float, IsoCurves],
                   fits: Mapping[str, FittedValue], base_path: str, *, explicit_base: bool,
                   name: str) -> dict[str, Any]:
     """The profile document (a plain dict ready for YAML)."""
-    import yaml
-
-    base_data = yaml.safe_load(Path(base_path).read_text())
+    base_data = read_yaml(base_path, "sensor profile")
     data = copy.deepcopy(base_data)
     replaced: dict[str, dict] = file_fields(images, base_data)
     iso = iso_field(base_data, [c.iso for c in curves.values()], len(images))

@@ -3,7 +3,7 @@
 The format itself (layout, commit order, VOC / COCO / manifest / splits files) is
 :mod:`rawsight_format`; this module turns one simulated capture into an item of it: the
 renderer's labels become VOC objects (boxes snapped outwards to whole pixels), the mosaic
-becomes ``raw/ID.dng`` (:func:`synth.dng.write_dng`), the rendition ``rgb/ID.png``.
+becomes ``raw/ID.dng`` (:func:`synth.sensor.dng.write_dng`), the rendition ``rgb/ID.png``.
 
 Renderer boxes are ``[x1, y1, x2, y2]`` in continuous pixel coordinates with exclusive
 ``x2, y2`` (torchvision's format).
@@ -25,7 +25,7 @@ from rawsight_format.masks import instance_mask, mask_png_bytes
 from rawsight_format.schema import CATEGORY_IDS, check_id
 from rawsight_format.voc import VocAnnotation, VocObject
 
-from .errors import InputError
+from ..errors import InputError
 
 #: A renderer's occlusion fraction above which VOC's ``occluded`` flag is set.
 OCCLUDED_FRACTION = 0.25
@@ -110,7 +110,7 @@ class DatasetWriter(DatasetFolder):
         (scene, sensor, seed, software, ...); the format's own keys are filled in here.
         Returns the meta dict written.
         """
-        from .dng import write_dng
+        from ..sensor.dng import write_dng
 
         check_id(item_id, str(self.root))
         mosaic = np.asarray(mosaic)

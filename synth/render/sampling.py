@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
+from ..units import luminance_cd_m2
 from .determinism import round_significand
-from .units import luminance_cd_m2
 
 
 def blur_px(scene, width: int, height: int) -> float:
@@ -91,7 +91,7 @@ def mean_of_parts(acc: list, counts: list) -> tuple[np.ndarray, list[int], int]:
 
     ``acc``: one H x W x 3 mean per part; ``counts``: ``[[n_a, n_b] per sub-frame]``.
     The radiance (float32) is the sample-weighted mean, non-finite values set to 0,
-    clipped at 0 and rounded (:func:`synth.determinism.round_significand`).
+    clipped at 0 and rounded (:func:`synth.render.determinism.round_significand`).
     """
     parts = len(acc)
     n_parts = [sum(c[h] for c in counts) for h in range(parts)]

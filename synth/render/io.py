@@ -13,7 +13,7 @@ import numpy as np
 
 from rawsight_format.atomic import atomic_path, atomic_write_bytes
 
-from .units import K_LUMINANCE, RADIANCE_UNIT, luminance_cd_m2
+from ..units import K_LUMINANCE, RADIANCE_UNIT, luminance_cd_m2
 
 if TYPE_CHECKING:
     from .backend import RenderOutput

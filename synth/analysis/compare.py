@@ -5,7 +5,7 @@ A and B are canonical datasets (a folder with ``manifest.json``, see
 read once (:func:`item_stats`); the panels, each with one distance in ``compare.json``:
 
 - ``noise``: per ISO present in both (with ``min_images`` images each) and per channel, the
-  noise-level curves of :mod:`synth.calibration.noise`; distance = mean over ISOs,
+  noise-level curves of :mod:`synth.analysis.calibration.noise`; distance = mean over ISOs,
   channels and levels ``x`` in both curves' ranges of ``|ln(std_A(x) / std_B(x))|``;
 - ``levels``: per channel histograms of raw values as a fraction of white
   ``x = (v - black) / (white - black)``; distance = mean over R, G, B of the
@@ -20,7 +20,7 @@ read once (:func:`item_stats`); the panels, each with one distance in ``compare.
   ``log2 sqrt(box area / image area)``.
 
 A panel either side cannot fill (raw files carry no labels) has distance ``null`` and a
-``note``. Identical inputs give 0 everywhere. The PNG is :mod:`synth.compare_report`.
+``note``. Identical inputs give 0 everywhere. The PNG is :mod:`synth.analysis.compare_report`.
 """
 
 from __future__ import annotations
@@ -35,10 +35,10 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InputError
 from .calibration.noise import BlockStats, NoiseCurve, binned_points, fit_noise_curve
 from .calibration.rawfile import CAMERA_KEYS, CHANNELS, RawImage, read_npy_mosaic, read_raw_image
 from .calibration.sensorfit import MIN_POINTS, image_block_stats, iso_key
-from .errors import InputError
 
 RAW_EXTENSIONS = (".dng", ".nef", ".cr2", ".cr3", ".rw2", ".arw", ".orf", ".raf", ".pef", ".srw")
 LEVEL_BINS = 256

@@ -18,8 +18,8 @@ import numpy as np
 
 from rawsight_format.camera import CAMERA_KEYS
 
-from ..errors import InputError
-from ..profiles import CFA_PATTERNS, CHANNEL_INDEX
+from ...errors import InputError
+from ...sensor.profiles import CFA_PATTERNS, CHANNEL_INDEX
 
 CHANNELS = "RGB"
 #: More raw values than this share above the white level means corrupt image data.

@@ -1,5 +1,5 @@
 """Mitsuba 3 backend: renders a :class:`synth.scene.Scene` to linear HDR radiance, an
-instance-id image and labels (a :class:`synth.backend.RenderBackend`).
+instance-id image and labels (a :class:`synth.render.backend.RenderBackend`).
 
 Units: the radiance is spectral radiance in :data:`synth.units.RADIANCE_UNIT`
 (W m^-2 sr^-1 nm^-1, averaged over each band). Emitters are given in the same unit: the
@@ -10,7 +10,7 @@ headlights as intensity (W sr^-1 nm^-1), so a white Lambertian patch lit by an i
 How :meth:`Renderer.render` avoids JIT recompilation (Mitsuba issues #1134, #1533): the
 renderer keeps ONE loaded Mitsuba scene of fixed structure (a *template*: one mesh slot per
 material family, emitter slots, a sun, a sky map, spot-light slots; a persistent thin-lens
-sensor per image size) and fills it for every Scene (:mod:`synth.render_buffers`) through
+sensor per image size) and fills it for every Scene (:mod:`synth.render.buffers`) through
 ``mi.traverse`` + ``params.update()``: vertex buffers are resized in place, colours and
 emission are per-vertex attributes read by shared BSDFs, and camera values are set as
 opaque Dr.Jit variables. The kernels compiled for the first scene are reused for every
@@ -19,7 +19,7 @@ object slots grows the template once.
 
 Per render:
 
-1. Fill the template from the Scene (meshes from :mod:`synth.assets`).
+1. Fill the template from the Scene (meshes from :mod:`synth.render.assets`).
 2. Motion blur: the shutter interval is cut into K sub-frames; moving parts (per-vertex
    velocities) are translated in place and the ``spp`` samples are shared among sub-frames, so
    blur costs no extra samples.
@@ -30,11 +30,11 @@ Per render:
 5. One 1-spp pass casts a ray through each pixel centre and the lens centre at
    mid-exposure into an id scene (all geometry in one mesh; ``aov`` with ``shape_index``
    for hit / miss and ``prim_index``, the triangle, mapped to ``SceneObject.id``).
-6. Labels (:mod:`synth.labels`).
+6. Labels (:mod:`synth.render.labels`).
 
 Same seed, same bytes, whatever the process, kernel-cache state, thread or worker count:
 scene updates on one Dr.Jit thread, power-of-two sample counts per ``mi.render`` call and
-rounded significands (:mod:`synth.determinism`; docs/rendering.md, "Same seed, same bytes";
+rounded significands (:mod:`synth.render.determinism`; docs/rendering.md, "Same seed, same bytes";
 ``tests/test_determinism.py``).
 
 Mitsuba is imported only when a :class:`Renderer` is made.
@@ -49,18 +49,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
+from ..units import RADIANCE_UNIT
 from . import labels as labelmod
 from .backend import RenderBackend
-from .determinism import (  # noqa: F401
-    MAX_CHUNK_SPP,
-    SIGNIFICANT_BITS,
-    denoiser_guides,
-    jit_thread_count,
-    round_significand,
-    spp_chunks,
-)
-from .errors import InputError
-from .render_buffers import (
+from .buffers import (
     EMPTY_FACES,
     EMPTY_VERTICES,
     GLOSSY_ATTRS,
@@ -75,9 +68,16 @@ from .render_buffers import (
     sky_map,
     vertex_normals,
 )
-from .render_io import CLASS_COLOURS, draw_boxes, read_exr, tonemap_preview, write_exr, write_render  # noqa: F401
-from .render_sampling import denoise, mean_of_parts, plan_subframes, raw_noise
-from .units import RADIANCE_UNIT
+from .determinism import (  # noqa: F401
+    MAX_CHUNK_SPP,
+    SIGNIFICANT_BITS,
+    denoiser_guides,
+    jit_thread_count,
+    round_significand,
+    spp_chunks,
+)
+from .io import CLASS_COLOURS, draw_boxes, read_exr, tonemap_preview, write_exr, write_render  # noqa: F401
+from .sampling import denoise, mean_of_parts, plan_subframes, raw_noise
 
 MAX_SIDE_PX = 8192
 MAX_SPP = 1 << 16
@@ -87,7 +87,7 @@ EMITTER_SLOTS = 8  # at first; grown when a scene needs more
 
 @dataclass
 class RenderResult:
-    """What one Mitsuba render produces: a :class:`synth.backend.RenderOutput` (radiance
+    """What one Mitsuba render produces: a :class:`synth.render.backend.RenderOutput` (radiance
     denoised when the renderer denoises, see ``stats["denoised"]``; ``stats``: variant,
     reason, spp, seconds_render inside ``mi.render``, subframes, noise_floor, ...), plus
     ``albedo`` / ``normal``, the denoiser's AOVs (H x W x 3 float32) when the renderer was
@@ -141,7 +141,7 @@ def _emitter_name(k: int) -> str:
 
 
 class Renderer(RenderBackend):
-    """Mitsuba 3 renderer (see the module docstring): a :class:`synth.backend.RenderBackend`.
+    """Mitsuba 3 renderer (see the module docstring): a :class:`synth.render.backend.RenderBackend`.
 
     Keeps the loaded Mitsuba module, shared BSDFs, integrators and one scene template per
     image size; re-rendering the same scene (for instance with new camera settings from
@@ -469,16 +469,16 @@ class Renderer(RenderBackend):
     # ------------------------------------------------------------------ motion planning
     def plan(self, scene, width: int, height: int, spp: int) -> tuple[int, list[list[int]], float]:
         """Sub-frames and samples: ``(K, [[n_a, n_b] per sub-frame], blur_px)``
-        (:func:`synth.render_sampling.plan_subframes` with this renderer's settings)."""
+        (:func:`synth.render.sampling.plan_subframes` with this renderer's settings)."""
         return plan_subframes(scene, width, height, spp, self.subframe_blur_px,
                               self.max_subframes)
 
     # ------------------------------------------------------------------ render
     def render(self, scene, *, width: int, height: int, spp: int, seed: int) -> RenderResult:
-        """Render ``scene`` (see the module docstring and :class:`synth.backend.RenderBackend`).
+        """Render ``scene`` (see the module docstring and :class:`synth.render.backend.RenderBackend`).
 
         Same inputs, same bytes, whatever the run, the Dr.Jit kernel cache's state or
-        Dr.Jit's thread count (:mod:`synth.determinism`).
+        Dr.Jit's thread count (:mod:`synth.render.determinism`).
         """
         width = _check_int("width", width, 4, MAX_SIDE_PX)
         height = _check_int("height", height, 4, MAX_SIDE_PX)

@@ -1,10 +1,10 @@
 """Frames of known noise for checking ``synth calibrate`` and ``synth compare``.
 
-The sensor model itself (:meth:`synth.sensor.SensorModel.photons_to_raw`, single
+The sensor model itself (:meth:`synth.sensor.model.SensorModel.photons_to_raw`, single
 photosites, no renderer) exposes a smooth synthetic photon field: a log ramp of levels
 from deep shadow (1e-4 of saturation, with a black floor) to beyond white, bent by a slow
 vertical wave, so every level has smooth area. Each DNG carries the model's NoiseProfile
-(tag 51041, :func:`synth.generate.capture_noise_profile`) and ``synth generate``'s
+(tag 51041, :meth:`synth.sensor.model.SensorModel.noise_profile`) and ``synth generate``'s
 identity, so the truth of every frame travels with it.
 """
 
@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..profiles import SensorProfile
-from ..sensor import SensorModel
+from ...sensor.model import SensorModel
+from ...sensor.profiles import SensorProfile
 
 EXPOSURE_TIME_S = 0.01
 
@@ -32,7 +32,7 @@ def smooth_field(height: int, width: int, *, brightness: float = 1.0, top: float
 
 def expose_field(model: SensorModel, iso: float, level: np.ndarray, rng: np.random.Generator,
                  *, black_level: int | None = None):
-    """A :class:`synth.sensor.RawFrame` of a grey field (level 1 = green saturation)."""
+    """A :class:`synth.sensor.model.RawFrame` of a grey field (level 1 = green saturation)."""
     qe = np.asarray(model.profile.colour_response)
     grey = level * model.saturation_e(iso) / float(qe[1].sum())
     photons = np.repeat(grey[..., None], 3, axis=2)
@@ -43,8 +43,7 @@ def write_smooth_frames(out_dir: str | os.PathLike, profile: SensorProfile, isos
                         *, frames_per_iso: int = 1, size: tuple[int, int] = (384, 512),
                         seed: int = 0) -> list[Path]:
     """Write ``frames_per_iso`` DNGs per ISO (``size`` = height, width); returns the paths."""
-    from ..dng import write_dng
-    from ..generate import capture_noise_profile, dng_identity
+    from ...sensor.dng import dng_identity, write_dng
 
     model = SensorModel(profile)
     rng = np.random.default_rng(seed)
@@ -58,7 +57,7 @@ def write_smooth_frames(out_dir: str | os.PathLike, profile: SensorProfile, isos
                       black_level=frame.black_level, white_level=frame.white_level, iso=iso,
                       exposure_time_s=EXPOSURE_TIME_S, f_number=5.6, focal_length_mm=35.0,
                       color_matrix=profile.color_matrix, as_shot_neutral=profile.as_shot_neutral,
-                      noise_profile=capture_noise_profile(model, frame, EXPOSURE_TIME_S),
+                      noise_profile=model.noise_profile(frame, EXPOSURE_TIME_S),
                       **dng_identity(profile))
             paths.append(path)
     return paths
@@ -74,8 +73,8 @@ def write_smooth_dataset(root: str | os.PathLike, profile: SensorProfile, *, ite
     only in ``brightness`` (the scene's light, exposed by the same sensor) share them; the
     ``black_level`` pedestal keeps the dark noise off the ADC floor.
     """
-    from ..dataset import DatasetWriter
-    from ..generate import capture_noise_profile, dng_identity
+    from ...dataset.writer import DatasetWriter
+    from ...sensor.dng import dng_identity
 
     model = SensorModel(profile)
     layout = np.random.default_rng(seed)
@@ -104,23 +103,23 @@ def write_smooth_dataset(root: str | os.PathLike, profile: SensorProfile, *, ite
                           meta={"source": "synth", "sensor": {"name": profile.name},
                                 "brightness": brightness},
                           color_matrix=profile.color_matrix, as_shot_neutral=profile.as_shot_neutral,
-                          noise_profile=capture_noise_profile(model, frame, EXPOSURE_TIME_S),
+                          noise_profile=model.noise_profile(frame, EXPOSURE_TIME_S),
                           **dng_identity(profile))
         ids.append(item_id)
-    writer.finalize(ids, config={"generator": "synth.calibration.testframes",
+    writer.finalize(ids, config={"generator": "synth.analysis.calibration.testframes",
                                  "brightness": brightness}, seed=seed)
     return Path(root)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m synth.calibration.testframes OUT``: the test fixtures of the README.
+    """``python -m synth.analysis.calibration.testframes OUT``: the test fixtures of the README.
 
     ``OUT/a`` and the 1.6 x brighter ``OUT/b`` (``synth compare``, docs/compare-example.png)
     and ``OUT/frames``: one 384 x 512 D3200 frame per ISO 100-6400 (``synth calibrate``).
     """
     import argparse
 
-    from ..profiles import load_profile
+    from ...sensor.profiles import load_profile
 
     ap = argparse.ArgumentParser(description=main.__doc__.split("\n")[0])
     ap.add_argument("out", type=Path)

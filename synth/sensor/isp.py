@@ -19,8 +19,8 @@ from typing import Literal, Sequence
 
 import numpy as np
 
-from .errors import InputError
-from .sensor import REC709_TO_XYZ
+from ..errors import InputError
+from .model import REC709_TO_XYZ
 
 CFAPattern = Literal["RGGB", "GRBG", "GBRG", "BGGR"]
 XYZ_TO_REC709 = np.linalg.inv(REC709_TO_XYZ)

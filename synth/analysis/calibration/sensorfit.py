@@ -1,7 +1,7 @@
 """From raw files to per-ISO noise curves and the sensor model's parameters.
 
 :func:`iso_noise_curves` pools the smooth blocks of every file of one ISO, per channel
-(R, G, B; both green planes pool), and fits :func:`synth.calibration.noise.fit_noise_curve`.
+(R, G, B; both green planes pool), and fits :func:`synth.analysis.calibration.noise.fit_noise_curve`.
 :func:`fit_sensor` turns the green curves into the model of :mod:`synth.sensor` (one
 photosite per raw value, as in a camera's own raw file):
 
@@ -29,7 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
+from ...errors import InputError
+from ...sensor.model import QUANTISATION_VARIANCE_DN2
 from .noise import BlockStats, NoiseCurve, binned_points, block_stats, fit_noise_curve
 from .rawfile import CHANNELS, RawImage
 
@@ -38,7 +39,6 @@ MIN_SMOOTH_BLOCKS = 100
 MIN_POINTS = 6
 #: A curve whose RMS relative residual exceeds this is reported as unreliable.
 MAX_RESIDUAL = 0.3
-QUANTISATION_VARIANCE_DN2 = 1.0 / 12.0
 
 
 @dataclass

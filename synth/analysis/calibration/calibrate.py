@@ -7,8 +7,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..errors import InputError
-from ..profiles import SENSORS_DIR, load_profile
+from ...errors import InputError
+from ...sensor.profiles import SENSORS_DIR, load_profile
 from .profile_out import build_profile, profile_name, write_profile
 from .rawfile import RawImage, read_raw_image
 from .sensorfit import fit_sensor, iso_noise_curves

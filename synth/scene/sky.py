@@ -33,7 +33,7 @@ import math
 
 import numpy as np
 
-from .units import K_LUMINANCE, REC709_LUMA, luminance_cd_m2
+from ..units import K_LUMINANCE, REC709_LUMA, luminance_cd_m2
 
 # Mean extraterrestrial solar spectral irradiance per band (W m^-2 nm^-1), R G B
 # (600-700, 500-600, 400-500 nm), from the ASTM E-490 AM0 spectrum.

@@ -13,14 +13,17 @@ from __future__ import annotations
 import os
 from fractions import Fraction
 from pathlib import Path
-from typing import Literal, Sequence
+from typing import TYPE_CHECKING, Literal, Sequence
 
 import numpy as np
 
 from rawsight_format.atomic import atomic_path
 from rawsight_format.camera import parse_camera_value
 
-from .errors import InputError
+from ..errors import InputError
+
+if TYPE_CHECKING:
+    from .profiles import SensorProfile
 
 CFAPattern = Literal["RGGB", "GRBG", "GBRG", "BGGR"]
 _CFA_CODES = {"R": 0, "G": 1, "B": 2}
@@ -192,3 +195,25 @@ def read_noise_profile(path: str | os.PathLike) -> list[float] | None:
             return None if tag is None else [float(v) for v in np.ravel(tag.value)]
     except (tifffile.TiffFileError, OSError, ValueError) as exc:
         raise InputError(f"{path}: cannot read the DNG ({exc})") from None
+
+
+# --------------------------------------------------------------------------- who made it
+
+#: DNG Make of every synthetic file: the simulator, so that LibRaw applies no camera table.
+DNG_MAKE = "rawsight"
+
+
+def dng_model(profile: SensorProfile) -> str:
+    """DNG Model of a synthetic file: ``rawsight synth PROFILE``."""
+    return f"rawsight synth {profile.name}"
+
+
+def emulated_camera(profile: SensorProfile) -> str:
+    """The emulated camera (DNG UniqueCameraModel), e.g. ``NIKON CORPORATION NIKON D3200``."""
+    return f"{profile.make} {profile.model}"
+
+
+def dng_identity(profile: SensorProfile) -> dict[str, str]:
+    """Make, Model and UniqueCameraModel of every synthetic DNG (generate and flatfield)."""
+    return {"make": DNG_MAKE, "model": dng_model(profile),
+            "unique_camera_model": emulated_camera(profile)}

@@ -22,7 +22,7 @@ import os
 import re
 from dataclasses import dataclass, field
 
-from .errors import InputError
+from ..errors import InputError
 
 KNOWN_VARIANTS = (
     "scalar_rgb",

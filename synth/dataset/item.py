@@ -1,48 +1,42 @@
-"""Dataset generation: scene sampling -> exposure -> render -> sensor -> canonical dataset.
+"""One dataset item: scene sampling -> exposure -> render -> sensor -> a canonical item.
 
-One per-item function, :func:`make_item`, does everything for item ``i`` from a
-:class:`Job` (plain, picklable data) and writes the item atomically; the orchestrator
-:func:`generate_dataset` runs it in-process, in worker processes (``workers``) or as Ray
-tasks (``ray_address``) with the same result, because item ``i``'s randomness comes only
-from its seed: ``item_seed(seed, i)`` (numpy ``SeedSequence(seed, spawn_key=(i,))``), split
-into independent streams for the scene, the exposure, the renderer and the sensor noise.
+Everything item ``i`` needs is a :class:`Job` (plain, picklable data, checked by
+:func:`build_job` before anything is written). :func:`capture_item` samples, exposes and
+renders scene ``i``; :func:`write_capture` applies the sensor model (and the ISP) to the
+render and writes one item atomically. The dataset run (:mod:`synth.dataset.generate`, through
+:mod:`synth.dataset.captures`) calls them in-process, in worker processes or as Ray tasks with
+the same result, because item ``i``'s randomness comes only from its seed: ``item_seed(seed,
+i)`` (numpy ``SeedSequence(seed, spawn_key=(i,))``), split into independent streams for the
+scene, the exposure, the renderer and the sensor noise.
 
 Exposure (auto mode) is chosen before the real render, because the chosen F-number and
 exposure time change the render itself (depth of field, motion blur through sub-frames):
 by default an incident-light reading of the scene's lighting summary (free), or with
 ``exposure.metering: average | centre_weighted`` a reflected-light reading of a tiny
-pre-render (one more render call per item; see :mod:`synth.exposure`).
+pre-render (one more render call per item; see :mod:`synth.sensor.exposure`).
 The camera's sensor size is the profile's (height from the output aspect), set in the
 scene config before sampling so object placement sees the real field of view.
-
-Resume. Items are committed by their ``meta/ID.json`` (written last); a rerun after
-Ctrl-C or ``kill -9`` removes leftover temporaries and partial items, keeps committed
-items untouched, makes the missing ones and then writes ``coco.json``, the splits and
-``manifest.json``: the result is byte-identical to an uninterrupted run. A folder made
-with a different config (or seed) is refused unless ``force``.
 """
 
 from __future__ import annotations
 
 import copy
 import dataclasses
-import math
 import os
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from rawsight_format.jsonio import json_bytes, read_json, write_json
-from rawsight_format.schema import ID_RE
+from rawsight_format.jsonio import json_bytes
 from rawsight_format.version import rawsight_version
 
-from .backend import RenderBackend, check_render_output
-from .captures import SceneTask, dataset_ids, make_scene
-from .dataset import DatasetWriter
-from .errors import InputError
-from .exposure import (
+from ..errors import InputError
+from ..render.backend import RenderBackend, check_render_output
+from ..scene import Scene, load_scene_config, sample_scene, validate_config
+from ..sensor.dng import dng_identity
+from ..sensor.exposure import (
+    ExposureChoice,
     ExposureRule,
     check_rule_against_profile,
     choose_exposure,
@@ -51,20 +45,13 @@ from .exposure import (
     parse_exposure_config,
     scene_illuminance_lux,
 )
-from .photosites import (
-    PASCALRAW_PHOTOSITES,
-    Photosites,
-    noise_profile,
-    parse_photosites,
-    resolve_photosites,
-)
-from .runner import RunReport, import_ray, run_tasks  # noqa: F401  (re-exported)
-from .sensor import CameraSettings, SensorModel, SensorProfile, load_profile
+from ..sensor.model import CameraSettings, RawFrame, SensorModel, SensorProfile, load_profile
+from ..sensor.photosites import Photosites, parse_photosites, resolve_photosites
+from .writer import DatasetWriter
 
-__all__ = ["PASCALRAW_PHOTOSITES", "Job", "build_job", "generate_dataset", "item_id", "item_seed",
-           "renderer_for", "limit_threads"]
+__all__ = ["Capture", "Job", "build_job", "capture_item", "write_capture", "item_id",
+           "item_seed", "renderer_for", "limit_threads"]
 
-STATE_FILE = ".rawsight-generate.json"
 ID_DIGITS = 6
 # Seed streams of one item.
 STREAM_SCENE, STREAM_EXPOSURE, STREAM_RENDER, STREAM_SENSOR = 0, 1, 2, 3
@@ -158,8 +145,6 @@ def build_job(*, sensor: str = "nikon-d3200", config_path: str | os.PathLike | N
               photosites_averaged: int | str | Sequence[int] = "area", rgb: bool = True,
               captures_per_scene: int = 1) -> Job:
     """Load and check everything before any file is written (bad input -> InputError)."""
-    from .scene import load_scene_config, validate_config
-
     photosites_averaged = parse_photosites(photosites_averaged)
     k = captures_per_scene
     if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= 64:
@@ -227,18 +212,16 @@ class Capture:
 
     index: int
     seed: int
-    scene: Any
-    exposure: Any
+    scene: Scene
+    exposure: ExposureChoice | None  # None: the camera was given (``camera_changes``)
     radiance: np.ndarray
     labels: list
     stats: dict
     instances: np.ndarray | None = None  # H x W uint16 object ids (the render's)
 
 
-def sample_item_scene(job: Job, index: int):
-    """Item ``index``'s scene (seeded from ``item_seed(job.seed, index)``)."""
-    from .scene import sample_scene
-
+def sample_item_scene(job: Job, index: int) -> tuple[int, Scene]:
+    """Item ``index``'s seed and scene (seeded from ``item_seed(job.seed, index)``)."""
     seed = item_seed(job.seed, index)
     return seed, sample_scene(job.scene_config, stream_rng(seed, STREAM_SCENE), seed=seed)
 
@@ -283,7 +266,7 @@ def capture_item(job: Job, index: int, renderer: RenderBackend, *, camera_change
                    instances=np.asarray(result.instances))
 
 
-def camera_intrinsics(scene, width: int, height: int) -> dict[str, Any]:
+def camera_intrinsics(scene: Scene, width: int, height: int) -> dict[str, Any]:
     cam = scene.camera
     fpx = cam.focal_length_mm / cam.sensor_width_mm * width
     return {
@@ -305,7 +288,7 @@ def write_capture(job: Job, capture: Capture, writer: DatasetWriter, out_id: str
                   sensor_key: Sequence[int] = (), extra_meta: Mapping[str, Any] | None = None,
                   exposure_record: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Apply the sensor model (+ ISP) to a capture and write it as item ``out_id``."""
-    from .isp import render_srgb8, sos_exposure_gain
+    from ..sensor.isp import render_srgb8, sos_exposure_gain
 
     profile = job.profile
     model = SensorModel(profile)
@@ -334,7 +317,7 @@ def write_capture(job: Job, capture: Capture, writer: DatasetWriter, out_id: str
     sensor["read_noise_e"] = model.read_noise_e(iso)
     sensor["photosites_averaged"] = list(sites.counts)
     sensor["photosites"] = sites.to_dict()
-    nprof = capture_noise_profile(model, frame, exposure_time_s)
+    nprof = model.noise_profile(frame, exposure_time_s)
     meta = {
         "source": "synth",
         "sensor": sensor,
@@ -363,43 +346,7 @@ def write_capture(job: Job, capture: Capture, writer: DatasetWriter, out_id: str
                              as_shot_neutral=profile.as_shot_neutral)
 
 
-#: DNG Make of every synthetic file: the simulator, so that LibRaw applies no camera table.
-DNG_MAKE = "rawsight"
-
-
-def dng_model(profile: SensorProfile) -> str:
-    """DNG Model of a synthetic file: ``rawsight synth PROFILE``."""
-    return f"rawsight synth {profile.name}"
-
-
-def emulated_camera(profile: SensorProfile) -> str:
-    """The emulated camera (DNG UniqueCameraModel), e.g. ``NIKON CORPORATION NIKON D3200``."""
-    return f"{profile.make} {profile.model}"
-
-
-def dng_identity(profile: SensorProfile) -> dict[str, str]:
-    """Make, Model and UniqueCameraModel of every synthetic DNG (generate and flatfield)."""
-    return {"make": DNG_MAKE, "model": dng_model(profile),
-            "unique_camera_model": emulated_camera(profile)}
-
-
-def capture_noise_profile(model: SensorModel, frame, exposure_time_s: float) -> list[float]:
-    """The DNG NoiseProfile of a :class:`synth.sensor.RawFrame` from the model at its ISO.
-
-    Temporal noise per photosite: read noise (pre and post amplifier) and dark shot noise;
-    row noise enters per site with the rows its photosites span (generate and flatfield).
-    """
-    profile = model.profile
-    sites = frame.photosites
-    temporal_e = math.sqrt(model.read_noise_e(frame.iso, include_row=False) ** 2
-                           + profile.dark_current_e_per_s * exposure_time_s)
-    return noise_profile(gain_dn_per_e=frame.gain_dn_per_e, temporal_noise_e=temporal_e,
-                         counts=sites.counts, black_dn=frame.black_level / frame.dn_scale,
-                         white_dn=frame.white_level / frame.dn_scale, dn_scale=frame.dn_scale,
-                         row_noise_e=profile.row_noise_e, rows=sites.rows)
-
-
-def raw_storage_record(frame, profile: SensorProfile) -> dict[str, Any]:
+def raw_storage_record(frame: RawFrame, profile: SensorProfile) -> dict[str, Any]:
     """How stored values relate to DN: ``value = DN * dn_scale`` (black and white too)."""
     return {"dn_scale": frame.dn_scale, "black_level": frame.black_level,
             "white_level": frame.white_level, "black_level_dn": frame.black_level / frame.dn_scale,
@@ -413,7 +360,7 @@ def renderer_for(renderer: RenderBackend | None = None,
     section."""
     if renderer is not None:
         return renderer
-    from .render import Renderer
+    from ..render.renderer import Renderer
 
     return Renderer.from_config(scene_config or {})
 
@@ -428,131 +375,3 @@ def limit_threads(threads: int | None) -> None:
         drjit.set_thread_count(int(threads))
     except Exception:  # no Dr.Jit (tests with a fake renderer): nothing to limit
         pass
-
-
-# --------------------------------------------------------------------------- the folder
-
-
-def _same(a: Any, b: Any) -> bool:
-    return json_bytes(a) == json_bytes(b)
-
-
-def check_output_folder(out: Path) -> None:
-    """The folder exists (created) and is writable; else InputError (nothing written)."""
-    if out.exists() and not out.is_dir():
-        raise InputError(f"{out}: exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"{out}: cannot create the output folder ({exc.strerror or exc})") from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise InputError(f"{out}: the output folder is not writable")
-
-
-def prepare_folder(out: Path, state: Mapping[str, Any], *, force: bool, n: int,
-                   ids: Sequence[str] | None = None) -> DatasetWriter:
-    """Check an existing folder against ``state`` (config + seed), clean it, write the state."""
-    writer = DatasetWriter(out)
-    manifest_path, state_path = out / "manifest.json", out / STATE_FILE
-    previous = None
-    for path in (state_path, manifest_path):
-        if path.is_file():
-            try:
-                previous = read_json(path, "dataset state")
-            except InputError:
-                previous = None
-            if not isinstance(previous, dict):
-                previous = {"config": "unreadable"}
-            break
-    compatible = (previous is not None and _same(previous.get("config"), state["config"])
-                  and previous.get("seed") == state["seed"])
-    if not compatible:
-        ours = ("raw", "rgb", "annotations", "meta", "splits", "coco.json")
-        has_content = previous is not None or any((out / d).exists() for d in ours)
-        others = [p.name for p in out.iterdir()
-                  if p.name not in (*ours, "manifest.json", STATE_FILE) and not p.name.startswith(".")]
-        if (has_content or others) and not force:
-            if previous is not None:
-                raise InputError(f"{out}: holds a dataset made with a different config or seed; "
-                                 "use another folder, the same settings, or --force to replace it")
-            raise InputError(f"{out}: the folder is not empty and holds no rawsight dataset; "
-                             "choose an empty folder or pass --force")
-        if force:
-            writer.remove_all()
-            state_path.unlink(missing_ok=True)
-    # Items outside the requested ids: committed ones are refused (unless --force),
-    # uncommitted leftovers removed, so the folder ends up as a fresh run would make it.
-    wanted = set(ids) if ids is not None else {item_id(i) for i in range(n)}
-    stray = set()
-    for sub, ext in (("raw", ".dng"), ("rgb", ".png"), ("annotations", ".xml"), ("meta", ".json")):
-        if (out / sub).is_dir():
-            stray |= {p.name[: -len(ext)] for p in (out / sub).iterdir()
-                      if p.name.endswith(ext) and not p.name.startswith(".")}
-    stray = sorted(i for i in stray - wanted if ID_RE.fullmatch(i) and set(i) != {"."})
-    committed = [i for i in stray if writer.is_complete(i)]
-    if committed and not force:
-        raise InputError(f"{out}: holds {len(committed)} item(s) beyond --n {n} (e.g. "
-                         f"{committed[-1]}); ask for a larger --n or pass --force")
-    for i in stray:
-        writer.remove_partial(i)
-    writer.clean_temporaries()
-    try:
-        write_json(state_path, dict(state))
-    except OSError as exc:
-        raise InputError(f"{out}: cannot write to the output folder ({exc.strerror or exc})") from None
-    return writer
-
-
-def generate_dataset(job: Job, out_dir: str | os.PathLike, n: int, *, workers: int = 1,
-                     ray_address: str | None = None, force: bool = False,
-                     renderer: RenderBackend | None = None, progress: bool = True) -> dict[str, Any]:
-    """Generate (or finish) a canonical dataset of ``n`` scenes in ``out_dir``.
-
-    Each scene is rendered once and gives ``job.captures_per_scene`` items
-    (:mod:`synth.captures`: ids, seeds, exposure per capture, splits by scene).
-
-    Returns a report: ``made``, ``kept`` (already complete), ``failed`` ({id: reason}),
-    ``manifest`` (None when items failed: rerun to retry them).
-    """
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise InputError(f"--n must be a positive integer, got {n!r}")
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InputError(f"--workers must be a positive integer, got {workers!r}")
-    if ray_address is not None:
-        import_ray()
-    out = Path(out_dir)
-    check_output_folder(out)
-    config = job.config()
-    k = job.captures_per_scene
-    entries = dataset_ids(n, k)
-    ids = [e[0] for e in entries]
-    writer = prepare_folder(out, {"config": config, "seed": job.seed, "n": n}, force=force, n=n,
-                            ids=ids)
-    missing: dict[int, list[int]] = {}
-    kept = []
-    for cid, i, j in entries:
-        if writer.is_complete(cid):
-            kept.append(cid)
-        else:
-            writer.remove_partial(cid)
-            missing.setdefault(i, []).append(j)
-    threads = None
-    if workers > 1 or ray_address is not None:
-        threads = max(1, (os.cpu_count() or 1) // max(workers, 1))
-    tasks = [SceneTask(job=job, out_dir=str(out), index=i, captures=tuple(js), threads=threads)
-             for i, js in sorted(missing.items())]
-    if renderer is None and tasks and workers <= 1 and ray_address is None:
-        renderer = renderer_for(None, job.scene_config)  # one renderer for all in-process items
-    report = run_tasks(make_scene, tasks, [item_id(t.index) for t in tasks], workers=workers,
-                       ray_address=ray_address, renderer=renderer, progress=progress,
-                       desc="generate")
-    made = sorted(c for r in report.results for c in r["ids"])
-    result = {"out": str(out), "made": made, "kept": kept,
-              "failed": dict(sorted(report.failed.items())), "manifest": None,
-              "timings": report.results}
-    if report.failed:
-        return result
-    result["manifest"] = writer.finalize(ids, config=config, seed=job.seed,
-                                         groups=[item_id(e[1]) for e in entries])
-    (out / STATE_FILE).unlink(missing_ok=True)
-    return result

@@ -7,7 +7,7 @@ import sys
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
-from .errors import InputError
+from ..errors import InputError
 
 
 @dataclass

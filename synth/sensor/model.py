@@ -21,7 +21,7 @@ The chain, in physical units (one call of :meth:`SensorModel.expose`):
    all per photosite.
 
 **One output site** is the mean of the digitised photosites of its colour inside its
-footprint on the sensor (:mod:`synth.photosites`): with the default ``area`` model an
+footprint on the sensor (:mod:`synth.sensor.photosites`): with the default ``area`` model an
 output ``W x H`` mosaic of a ``Wp x Hp`` profile gives each site ``(Wp / W) x (Hp / H)``
 photosites of footprint, of which its colour's share (R, B a quarter, G a half) is
 averaged, as PASCAL RAW's 10x down-sampling does; the ``single`` model (one photosite per
@@ -36,7 +36,7 @@ sensor shares them, as on a real camera.
 
 Profiles are data (``scenes/sensors/NAME.yaml``): every number carries its source;
 values that could not be sourced say ``assumption`` (see :attr:`SensorProfile.assumptions`).
-Loading and validating them is :mod:`synth.profiles` (its names are importable from here).
+Loading and validating them is :mod:`synth.sensor.profiles` (its names are importable from here).
 
 >>> import numpy as np
 >>> model = SensorModel(load_profile("nikon-d3200"))
@@ -56,8 +56,9 @@ import numpy as np
 
 from rawsight_format.camera import CameraSettings  # noqa: F401  (the shared camera type)
 
-from . import units
-from .errors import InputError
+from .. import units
+from ..errors import InputError
+from .photosites import row_noise_variance_e2
 from .profiles import (  # noqa: F401
     CFA_PATTERNS,
     CHANNEL_INDEX,
@@ -121,17 +122,80 @@ class RawFrame:
         return self.mosaic.astype(np.float64) / self.dn_scale
 
 
+#: Variance (DN^2) of rounding one photosite's value to whole DN.
+QUANTISATION_VARIANCE_DN2 = 1.0 / 12.0
+
+
+@dataclass(frozen=True)
+class SiteNoise:
+    """The model's analytic temporal noise of one output site, per CFA colour R, G, B.
+
+    A site is the mean of ``counts[c]`` photosites of gain ``gain_dn_per_e`` (K, DN per
+    electron), stored with ``dn_scale`` stored units per DN. Its variance in DN^2 at a mean
+    signal ``x`` DN above black is ``K / n * x + dark``, with the dark variance
+    ``(K^2 sigma^2 + 1/12) / n + K^2 r^2 + 1 / (12 scale^2)``: ``sigma^2``
+    (``temporal_noise_e2``) the read noise before and after the amplifier and the dark shot
+    noise of one photosite, ``1/12`` its rounding to DN, ``r^2`` (``row_noise_e2``) the row
+    noise of the site's rows, which does not average over the photosites
+    (:func:`synth.sensor.photosites.row_noise_variance_e2`), and the storage step (only when
+    ``dn_scale > 1``). Clipping near 0 and white is not in this linear model.
+
+    >>> noise = SiteNoise(2.0, 9.0, (0.0, 0.0, 0.0), (1, 2, 1), 1)
+    >>> noise.site_gain_dn_per_e(), noise.dark_variance_dn2()[1]
+    ((2.0, 1.0, 2.0), 18.041666666666668)
+    """
+
+    gain_dn_per_e: float
+    temporal_noise_e2: float
+    row_noise_e2: tuple[float, float, float]
+    counts: tuple[int, int, int]
+    dn_scale: int = 1
+
+    def site_gain_dn_per_e(self) -> tuple[float, float, float]:
+        """The gain of the mean of ``n`` photosites: the slope ``K / n`` of variance on mean."""
+        return tuple(self.gain_dn_per_e / n for n in self.counts)
+
+    def dark_variance_dn2(self) -> tuple[float, float, float]:
+        """The variance (DN^2) of a dark site, R, G, B (the dark term above)."""
+        k = self.gain_dn_per_e
+        storage = 1.0 / (12.0 * self.dn_scale ** 2) if self.dn_scale > 1 else 0.0
+        return tuple((k * k * self.temporal_noise_e2 + QUANTISATION_VARIANCE_DN2) / n
+                     + k * k * self.row_noise_e2[c] + storage
+                     for c, n in enumerate(self.counts))
+
+    def dng_noise_profile(self, black_dn: float, white_dn: float) -> list[float]:
+        """DNG 1.3 NoiseProfile (tag 51041): ``S, O`` for each CFA plane R, G, B.
+
+        The variance above normalised to ``x = (v - black) / (white - black)``:
+        ``S = K / (n (W - B))``, ``O = dark / (W - B)^2``, summed term by term (and ``sigma``
+        squared from its root) in the order the files have always been written, so that the
+        tags keep their bytes.
+        """
+        span = float(white_dn - black_dn)
+        k = self.gain_dn_per_e
+        sigma_e = math.sqrt(self.temporal_noise_e2)
+        out: list[float] = []
+        for c, n in enumerate(self.counts):
+            s = k / (n * span)
+            o = (k ** 2 * sigma_e ** 2 + QUANTISATION_VARIANCE_DN2) / (n * span * span)
+            o += k ** 2 * self.row_noise_e2[c] / (span * span)
+            if self.dn_scale > 1:
+                o += 1.0 / (12.0 * self.dn_scale * self.dn_scale * span * span)
+            out += [float(s), float(o)]
+        return out
+
+
 # --------------------------------------------------------------------------- the model
 
 
 def as_photosites(value: Any):
-    """An int / R,G,B counts / ``single`` -> :class:`synth.photosites.Photosites` (no area)."""
+    """An int / R,G,B counts / ``single`` -> :class:`synth.sensor.photosites.Photosites` (no area)."""
     from .photosites import parse_photosites, resolve_photosites
 
     spec = parse_photosites(value)
     if spec == "area":
         raise InputError("photosites_averaged 'area' needs the output size; resolve it with "
-                         "synth.photosites.resolve_photosites")
+                         "synth.sensor.photosites.resolve_photosites")
     return resolve_photosites(spec, 1, 1, 1, 1)
 
 
@@ -195,6 +259,29 @@ class SensorModel:
         k = self.gain_dn_per_e(iso)
         var_e = self.read_noise_e(iso) ** 2 + p.dark_current_e_per_s * exposure_time_s + p.dsnu_e ** 2
         return math.sqrt(k * k * var_e + 1.0 / 12.0)
+
+    def temporal_noise_e2(self, iso: float, exposure_time_s: float) -> float:
+        """Temporal noise variance (e-^2) of one dark photosite without the row noise: read
+        noise before and after the amplifier plus the dark current's shot noise."""
+        p = self.profile
+        return self.read_noise_e(iso, include_row=False) ** 2 \
+            + p.dark_current_e_per_s * exposure_time_s
+
+    def site_noise(self, iso: float, exposure_time_s: float, photosites: Photosites,
+                   dn_scale: int = 1) -> SiteNoise:
+        """The analytic noise of an output site that averages ``photosites`` (see
+        :class:`SiteNoise`): what generate's DNG NoiseProfile and flatfield's nominal say."""
+        return SiteNoise(gain_dn_per_e=self.gain_dn_per_e(iso),
+                         temporal_noise_e2=self.temporal_noise_e2(iso, exposure_time_s),
+                         row_noise_e2=row_noise_variance_e2(self.profile.row_noise_e,
+                                                            photosites.rows),
+                         counts=tuple(photosites.counts), dn_scale=int(dn_scale))
+
+    def noise_profile(self, frame: RawFrame, exposure_time_s: float) -> list[float]:
+        """The DNG NoiseProfile of a :class:`RawFrame` this model made (at its ISO and sites)."""
+        noise = self.site_noise(frame.iso, exposure_time_s, frame.photosites, frame.dn_scale)
+        return noise.dng_noise_profile(frame.black_level / frame.dn_scale,
+                                       frame.white_level / frame.dn_scale)
 
     def photons_per_lux_second(self) -> np.ndarray:
         """Photons per pixel per band (R, G, B) for 1 lux s of D65 (Rec.709 white) exposure."""
@@ -281,8 +368,8 @@ class SensorModel:
             black_level: DN offset added before quantisation; default the profile's. A
                 larger one (a pedestal) keeps the dark noise from clipping at 0.
             photosites_averaged: each output site is the mean of this many digitised
-                same-colour photosites (:class:`synth.photosites.Photosites`, an int, or
-                one per channel R, G, B); see :mod:`synth.photosites` for the statistics.
+                same-colour photosites (:class:`synth.sensor.photosites.Photosites`, an int, or
+                one per channel R, G, B); see :mod:`synth.sensor.photosites` for the statistics.
                 The mosaic is stored in units of ``1 / frame.dn_scale`` DN.
         """
         from .photosites import Digitiser, Photosites, mean_of_photosites, row_noise_e

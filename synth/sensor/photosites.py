@@ -46,7 +46,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 #: Fraction of a Bayer footprint's photosites that are R, G, B.
 BAYER_FRACTION = (0.25, 0.5, 0.25)
@@ -278,29 +278,3 @@ def row_noise_variance_e2(row_noise_e: float, rows: int) -> tuple[float, float, 
         return var, var, var
     half = max(1.0, rows / 2.0)
     return var / half, 0.5 * var / half, var / half
-
-
-def noise_profile(*, gain_dn_per_e: float, temporal_noise_e: float, counts: tuple[int, int, int],
-                  black_dn: float, white_dn: float, dn_scale: int, row_noise_e: float = 0.0,
-                  rows: int = 1) -> list[float]:
-    """DNG 1.3 NoiseProfile (tag 51041) of a capture: ``S, O`` for each CFA plane R, G, B.
-
-    Variance of a stored value normalised to ``x = (v - black) / (white - black)`` is
-    ``S x + O``. For the mean of ``n`` photosites of gain ``K`` (DN/e-) and temporal noise
-    ``sigma`` (electrons, read + dark shot, without row noise): ``S = K / (n (W - B))`` and
-    ``O = (K^2 sigma^2 + 1/12) / (n (W - B)^2) + K^2 r^2 / (W - B)^2
-    + 1 / (12 scale^2 (W - B)^2)`` (per-photosite rounding; row noise ``r^2`` of the site's
-    rows, :func:`row_noise_variance_e2`, which does not average over the photosites; then the
-    storage step). Clipping near 0 and white is not in the linear model.
-    """
-    span = float(white_dn - black_dn)
-    row_var = row_noise_variance_e2(row_noise_e, rows)
-    out: list[float] = []
-    for c, n in enumerate(counts):
-        s = gain_dn_per_e / (n * span)
-        o = (gain_dn_per_e ** 2 * temporal_noise_e ** 2 + 1.0 / 12.0) / (n * span * span)
-        o += gain_dn_per_e ** 2 * row_var[c] / (span * span)
-        if dn_scale > 1:
-            o += 1.0 / (12.0 * dn_scale * dn_scale * span * span)
-        out += [float(s), float(o)]
-    return out

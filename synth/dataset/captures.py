@@ -13,7 +13,7 @@ render of scene ``i`` gives ``K`` captures, each with its own exposure decision:
   its sensor noise from ``(STREAM_SENSOR, j)``: a function of the scene seed and ``j`` only.
 - the aperture and the focal length are the render's (depth of field would need another
   render): in auto mode a program shift then trades time against ISO
-  (:func:`synth.exposure.locked_aperture_exposure`).
+  (:func:`synth.sensor.exposure.locked_aperture_exposure`).
 - motion blur: the render's sub-frames integrate capture 0's exposure time; captures with
   other times keep that blur (the light they collect does follow their own time).
 - resume, ``--workers`` and ``--ray`` run one task per scene that still misses captures; it
@@ -24,11 +24,23 @@ render of scene ``i`` gives ``K`` captures, each with its own exposure decision:
 from __future__ import annotations
 
 import dataclasses
+import time
 from dataclasses import dataclass
 from typing import Any
 
-from .backend import RenderBackend
-from .exposure import ExposureChoice, choose_exposure, locked_aperture_exposure
+from ..render.backend import RenderBackend
+from ..sensor.exposure import ExposureChoice, choose_exposure, locked_aperture_exposure
+from .item import (
+    Capture,
+    Job,
+    capture_item,
+    item_id,
+    limit_threads,
+    renderer_for,
+    stream_rng,
+    write_capture,
+)
+from .writer import DatasetWriter
 
 STREAM_CAPTURE = 4
 
@@ -39,8 +51,6 @@ def capture_id(scene_index: int, capture: int, captures_per_scene: int) -> str:
     >>> capture_id(12, 0, 1), capture_id(12, 2, 4)
     ('000012', '000012_c2')
     """
-    from .generate import item_id
-
     base = item_id(scene_index)
     return base if captures_per_scene == 1 else f"{base}_c{capture}"
 
@@ -51,10 +61,8 @@ def dataset_ids(n_scenes: int, captures_per_scene: int) -> list[tuple[str, int, 
             for i in range(n_scenes) for j in range(captures_per_scene)]
 
 
-def capture_exposure(job, first, j: int) -> ExposureChoice:
-    """The exposure of capture ``j`` of a rendered scene ``first`` (a ``generate.Capture``)."""
-    from .generate import stream_rng
-
+def capture_exposure(job: Job, first: Capture, j: int) -> ExposureChoice:
+    """The exposure of capture ``j`` of a rendered scene ``first``."""
     if j == 0:
         return first.exposure
     rng = stream_rng(first.seed, STREAM_CAPTURE, j)
@@ -75,7 +83,7 @@ def capture_exposure(job, first, j: int) -> ExposureChoice:
 class SceneTask:
     """Render scene ``index`` once and write its ``captures`` (the missing ones)."""
 
-    job: Any
+    job: Job
     out_dir: str
     index: int
     captures: tuple[int, ...]
@@ -84,11 +92,6 @@ class SceneTask:
 
 def make_scene(task: SceneTask, renderer: RenderBackend | None = None) -> dict[str, Any]:
     """Render one scene and write the captures the task asks for (every runner's function)."""
-    import time
-
-    from .dataset import DatasetWriter
-    from .generate import capture_item, item_id, limit_threads, renderer_for, write_capture
-
     limit_threads(task.threads)
     t0 = time.perf_counter()
     job = task.job

@@ -3,7 +3,7 @@ an instance-id image and labels.
 
 ``synth generate``, ``synth sweep`` and ``synth render`` only call :meth:`RenderBackend.render`
 and read the four fields of :class:`RenderOutput`; they type against these protocols, not
-against a renderer. :class:`synth.render.Renderer` (Mitsuba 3) is one backend; a second one
+against a renderer. :class:`synth.render.renderer.Renderer` (Mitsuba 3) is one backend; a second one
 (another path tracer, a rasteriser, a stand-in in the tests) implements the same method
 with the same meaning and works with every command.
 
@@ -17,7 +17,7 @@ The contract of ``render(scene, *, width, height, spp, seed)``:
   top-left corner of the top-left pixel (docs/dataset-format.md);
 - ``spp``: Monte Carlo samples per pixel (a backend without sampling may ignore it);
 - ``seed``: a non-negative integer (``synth generate`` passes 31-bit seeds,
-  :func:`synth.generate.render_seed`); the same scene, size, ``spp`` and ``seed`` give
+  :func:`synth.dataset.item.render_seed`); the same scene, size, ``spp`` and ``seed`` give
   the same bytes, whatever the process (``synth generate``'s datasets rely on it);
 - returns a :class:`RenderOutput`; bad ``width``, ``height``, ``spp`` or ``seed`` raise
   :class:`synth.errors.InputError`.
@@ -47,10 +47,10 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 if TYPE_CHECKING:
-    from .scene import Scene
+    from ..scene import Scene
 
 
 @runtime_checkable
@@ -63,11 +63,11 @@ class RenderOutput(Protocol):
     - ``instances``: ``H x W`` uint16, 0 = background (street, sky), else the
       ``SceneObject.id`` seen through the pixel centre;
     - ``labels``: one dict per visible target object, as
-      :func:`synth.labels.compute_labels` makes them: ``id``, ``class``, ``box``
+      :func:`synth.render.labels.compute_labels` makes them: ``id``, ``class``, ``box``
       ``[x1, y1, x2, y2]`` (pixel edges, x2 / y2 exclusive), ``visible_pixels``,
       ``truncated``, ``occlusion`` (0..1), ``difficult``, ...;
     - ``stats``: a JSON-able dict about the render (``variant``, ``spp``, timings, noise
-      floor, ...); the keys in :data:`synth.generate.DETERMINISTIC_STATS` that are present
+      floor, ...); the keys in :data:`synth.dataset.item.DETERMINISTIC_STATS` that are present
       go into the dataset's meta files, so they must be functions of the inputs.
     """
 

@@ -1,6 +1,6 @@
 """EMVA 1288 photon-transfer measurement, simulated (``synth flatfield``).
 
-:func:`write_flatfield` drives :meth:`synth.sensor.SensorModel.photons_to_raw` with
+:func:`write_flatfield` drives :meth:`synth.sensor.model.SensorModel.photons_to_raw` with
 uniform illumination of the sensor (no lens, as EMVA 1288 measures): a pair of dark
 frames, and for each of ``levels`` illumination levels from dark to beyond saturation two
 frames, all as DNG, plus ``flatfield.json``. The light is a uniform 500-600 nm (green band)
@@ -14,7 +14,7 @@ recorded as the frames' black level.
 
 ``photosites`` (``--photosites-averaged``, as ``synth generate`` takes it; default
 ``single``): every site of the frames is the mean of that many digitised same-colour
-photosites (:mod:`synth.photosites`); ``area`` treats the frame as the whole sensor imaged at
+photosites (:mod:`synth.sensor.photosites`); ``area`` treats the frame as the whole sensor imaged at
 its ``size`` (``--size 300x200`` gives the 300 x 200 benchmark's (100, 201, 100)). Averaged
 frames are stored like ``generate``'s (``dn_scale = 2^(16 - adc_bits)`` stored units per DN,
 black and white scaled too); the analysis works in DN. The photon-transfer slope of an
@@ -49,11 +49,16 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .errors import InputError
-from .sensor import CHANNEL_INDEX, SensorModel, SensorProfile, cfa_channels
+from ..errors import InputError
+from .model import (
+    CHANNEL_INDEX,
+    QUANTISATION_VARIANCE_DN2,
+    SensorModel,
+    SensorProfile,
+    cfa_channels,
+)
 
 FLATFIELD_FORMAT = "rawsight-flatfield"
-QUANTISATION_VARIANCE_DN2 = 1.0 / 12.0
 LINEAR_RANGE = 0.7
 
 
@@ -96,8 +101,7 @@ def write_flatfield(profile: SensorProfile, iso: float, out_dir: str | os.PathLi
 
     from rawsight_format.jsonio import write_json
 
-    from .dng import write_dng
-    from .generate import capture_noise_profile, dng_identity
+    from .dng import dng_identity, write_dng
     from .photosites import parse_photosites, resolve_photosites
 
     model = SensorModel(profile)
@@ -129,7 +133,7 @@ def write_flatfield(profile: SensorProfile, iso: float, out_dir: str | os.PathLi
         rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
         raw = model.photons_to_raw(photons, iso, exposure_time_s, rng, black_level=black,
                                    photosites_averaged=sites)
-        nprof = capture_noise_profile(model, raw, exposure_time_s)
+        nprof = model.noise_profile(raw, exposure_time_s)
         noise_profiles.append(nprof)
         write_dng(out / rel, raw.mosaic, cfa_pattern=raw.cfa_pattern,
                   black_level=raw.black_level, white_level=raw.white_level, iso=iso,
@@ -202,24 +206,17 @@ def write_flatfield(profile: SensorProfile, iso: float, out_dir: str | os.PathLi
 
 def site_nominal(model: SensorModel, sites, iso: float, exposure_time_s: float,
                  dn_scale: int) -> dict[str, Any]:
-    """What the model says of one output site per channel: gain (K / n) and dark variance."""
-    from .photosites import row_noise_variance_e2
-
-    p = model.profile
-    k = model.gain_dn_per_e(iso)
-    temporal_e2 = model.read_noise_e(iso, include_row=False) ** 2 \
-        + p.dark_current_e_per_s * exposure_time_s
-    row = row_noise_variance_e2(p.row_noise_e, sites.rows)
-    storage = 1.0 / (12.0 * dn_scale ** 2) if dn_scale > 1 else 0.0
+    """What the model says of one output site per channel: gain (K / n) and dark variance
+    (:meth:`synth.sensor.model.SensorModel.site_noise`)."""
+    noise = model.site_noise(iso, exposure_time_s, sites, dn_scale)
+    gains, dark = noise.site_gain_dn_per_e(), noise.dark_variance_dn2()
     out: dict[str, Any] = {"photosites": list(sites.counts), "rows": sites.rows,
                            "model": sites.model, "dn_scale": dn_scale,
                            "gain_dn_per_e": {}, "dark_variance_dn2": {}}
     for c in "RGB":
         i = CHANNEL_INDEX[c]
-        n = sites.counts[i]
-        out["gain_dn_per_e"][c] = k / n
-        out["dark_variance_dn2"][c] = ((k * k * temporal_e2 + QUANTISATION_VARIANCE_DN2) / n
-                                       + k * k * row[i] + storage)
+        out["gain_dn_per_e"][c] = gains[i]
+        out["dark_variance_dn2"][c] = dark[i]
     return out
 
 

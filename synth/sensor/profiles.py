@@ -16,13 +16,15 @@ from typing import Any, Literal, Mapping, Sequence
 
 import numpy as np
 
-from . import units
-from .errors import InputError
+from rawsight_format.yamlio import read_yaml
+
+from .. import units
+from ..errors import InputError
 
 CFAPattern = Literal["RGGB", "GRBG", "GBRG", "BGGR"]
 CFA_PATTERNS: tuple[str, ...] = ("RGGB", "GRBG", "GBRG", "BGGR")
 CHANNEL_INDEX = {"R": 0, "G": 1, "B": 2}
-SENSORS_DIR = Path(__file__).resolve().parents[1] / "scenes" / "sensors"
+SENSORS_DIR = Path(__file__).resolve().parents[2] / "scenes" / "sensors"
 #: Linear Rec.709 (D65) RGB -> CIE XYZ, the primaries of the renderer's radiance bands.
 REC709_TO_XYZ = np.array([
     [0.4124564, 0.3575761, 0.1804375],
@@ -231,24 +233,9 @@ def load_profile(name_or_path: str | os.PathLike) -> SensorProfile:
     Raises :class:`InputError` naming the file and the field for anything missing,
     unsourced or physically impossible.
     """
-    import yaml
-
     path = _resolve_profile_path(name_or_path)
     where = str(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InputError(f"{where}: cannot read the sensor profile "
-                         f"({exc.strerror or exc})") from None
-    except yaml.YAMLError as exc:  # its message spans lines: say where, in one
-        mark, problem = getattr(exc, "problem_mark", None), getattr(exc, "problem", None)
-        line = f" (line {mark.line + 1})" if mark is not None else ""
-        raise InputError(f"{where}: not valid YAML{line}"
-                         + (f": {' '.join(str(problem).split())}" if problem else "")) from None
-    except UnicodeDecodeError:
-        raise InputError(f"{where}: not a UTF-8 text file, so not a sensor profile") from None
-    except RecursionError:  # "[[[[..."
-        raise InputError(f"{where}: not valid YAML (nested too deeply)") from None
+    data = read_yaml(path, "sensor profile")
     if not isinstance(data, Mapping):
         raise InputError(f"{where}: a sensor profile must be a mapping")
     f = _Fields(data, where)

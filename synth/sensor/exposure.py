@@ -5,7 +5,7 @@ Metering follows the reflected-light meter equation of ISO 2720,
 ``L`` cd/m^2 at ISO ``S`` is exposed with F-number ``N`` and time ``t`` seconds. In APEX
 terms ``EV = log2(N^2 / t) = log2(L S / K)``. "Sunny 16" (ISO 100, f/16, 1/100 s) meters
 ``L = 12.5 * 256 * 100 / 100 = 3200 cd/m^2``, the luminance of a mid-grey card in bright
-sun, and :class:`synth.sensor.SensorModel` (ISO 12232 saturation-calibrated profiles)
+sun, and :class:`synth.sensor.model.SensorModel` (ISO 12232 saturation-calibrated profiles)
 puts that card at ~16-22 % of the raw range above black.
 
 The top-level ``exposure`` section of a scene config chooses the mode
@@ -51,8 +51,8 @@ import numpy as np
 
 from rawsight_format.camera import is_camera_value, parse_camera_value
 
-from . import units
-from .errors import InputError
+from .. import units
+from ..errors import InputError
 
 METER_CALIBRATION_K = 12.5  # ISO 2720 reflected-light meter constant, cd s m^-2
 INCIDENT_CALIBRATION_C = 250.0  # ISO 2720 incident-light meter constant (flat receptor), lx s
@@ -422,7 +422,7 @@ def choose_exposure(rule: ExposureRule, profile, *, focal_length_mm: float,
     they do not give, and the profile's base ISO. Settings outside the profile's limits
     raise :class:`InputError`.
     """
-    from .sensor import SensorModel
+    from .model import SensorModel
 
     if rule.mode == "auto":
         if metered_luminance_cd_m2 is None:
@@ -454,7 +454,7 @@ def choose_exposure(rule: ExposureRule, profile, *, focal_length_mm: float,
 
 def check_rule_against_profile(rule: ExposureRule, profile, where: str = "exposure") -> None:
     """Fail early (before any rendering) when fixed/sampled settings leave the profile."""
-    from .sensor import SensorModel
+    from .model import SensorModel
 
     model = SensorModel(profile)
     if rule.mode == "auto":
