@@ -34,7 +34,7 @@ def library_object(manifest, oid, asset_id, position, yaw, seed):
 
 
 def test_library_car_and_person_render_with_exact_boxes_and_same_bytes(manifest):
-    from synth.render import Renderer
+    from synth.render.renderer import Renderer
 
     cam = CameraSpec(focal_length_mm=30.0, f_number=8.0, focus_distance_m=10.0,
                      position_m=(0.0, 1.4, 0.0), look_at_m=(0.8, 1.0, 10.0))

@@ -13,5 +13,5 @@
 
 The asset frame (every loaded asset): metres, ``+y`` up, standing on ``y = 0`` (its lowest
 vertex), centred on its bounding box in ``x`` and ``z``, its front towards ``+z`` (a car's
-bonnet, a person's face), which is the procedural assets' frame (:mod:`synth.assets`).
+bonnet, a person's face), which is the procedural assets' frame (:mod:`synth.render.assets`).
 """

@@ -8,7 +8,7 @@ need no credit but are listed too (courtesy, and so a reader can trace every ass
 >>> text.count("SUV"), "Creative Commons Attribution 3.0" in text
 (1, True)
 >>> credits_text(load_manifest(), []).splitlines()[-1]
-'No library models were used: every object is procedural (synth.assets).'
+'No library models were used: every object is procedural (synth.render.assets).'
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ def credits_text(manifest: Manifest, asset_ids: Iterable[str]) -> str:
     lines = ["# Credits", "",
              "The synthetic images of this dataset were rendered by rawsight.", ""]
     if not ids:
-        none = "No library models were used: every object is procedural (synth.assets)."
+        none = "No library models were used: every object is procedural (synth.render.assets)."
         return "\n".join([*lines, none]) + "\n"
     specs = [manifest.asset(i) for i in ids]
     needed = [s for s in specs if manifest.licences[s.licence].get("attribution", True)]

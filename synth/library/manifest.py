@@ -29,7 +29,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
+from rawsight_format.yamlio import read_yaml
 
 from ..errors import InputError
 from ..scene.data import CLASSES, MATERIAL_KINDS
@@ -115,14 +115,8 @@ def load_manifest(path: str | Path | None = None) -> Manifest:
     Raises :class:`InputError` naming the file and the problem.
     """
     path = Path(path) if path is not None else DEFAULT_MANIFEST_PATH
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"cannot read the asset manifest {path}: {exc.strerror}")
-    try:
-        doc = yaml.safe_load(data)
-    except yaml.YAMLError as exc:
-        raise InputError(f"{path}: not valid YAML ({exc})")
+    doc = read_yaml(path, "asset manifest")   # the project's guarded YAML reader
+    data = path.read_bytes()
     if not isinstance(doc, Mapping):
         raise InputError(f"{path}: expected a mapping with package, licences and assets")
     try:

@@ -73,7 +73,7 @@ def read_obj(files: Mapping[str, bytes], obj_name: str, where: str = "model"
             warnings.simplefilter("ignore")  # trimesh warns on parts without texture coords
             scene = trimesh.load(io.BytesIO(files[obj_name]), file_type="obj", force="scene",
                                  resolver=resolver, process=False)
-    except Exception as exc:  # trimesh raises many types on bad files; say which file
+    except Exception as exc:  # noqa: BLE001 (trimesh raises many types on bad files; say which)
         raise InputError(f"{where}: cannot read {obj_name} ({type(exc).__name__}: {exc})")
     parts: dict[str, AssetPart] = {}
     images: dict[str, object] = {}

@@ -5,7 +5,7 @@ A library object has ``asset = "library"`` and ``params = {"asset_id": ID}``; it
 parts whose manifest ``role`` is a procedural part name get the material the procedural
 asset's sampler draws for that name (:func:`library_materials`: a car's ``body`` gets a
 random paint, like a procedural car's), ``fixed`` parts their manifest colour and BSDF
-family. :func:`library_mesh` is the mesh builder ``synth.assets`` calls for it: the cached
+family. :func:`library_mesh` is the mesh builder ``synth.render.assets`` calls for it: the cached
 arrays (:mod:`synth.library.cache`) in the object frame, which is the asset frame.
 
 >>> import numpy as np

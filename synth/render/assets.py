@@ -720,7 +720,7 @@ def _hash01(*keys: int) -> float:
 def build_library(p: Mapping) -> dict[str, Mesh]:
     """A model of the asset library (``params["asset_id"]``; :mod:`synth.library.objects`),
     read from the installed library: its parts are MTL material names."""
-    from .library.objects import library_mesh
+    from ..library.objects import library_mesh
 
     return library_mesh(p)
 
