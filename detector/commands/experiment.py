@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..device import add_device_argument
 from ..errors import InputError
+from ..model.kinds import DEFAULT_KIND, MODEL_KINDS
 
 
 def _positive_int(text: str) -> int:
@@ -80,7 +81,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="test data, e.g. datasets/bench#test")
     t.add_argument("--out", default=None, metavar="DIR", help="experiment folder")
     t.add_argument("--kinds", default=None,
-                   help="comma-separated model kinds (default rgb,raw,raw-cam)")
+                   help=f"comma-separated model kinds (default {','.join(MODEL_KINDS)})")
     _recipe_args(t, 3)
     _runtime_args(t)
     _report_only_arg(t)
@@ -121,8 +122,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     m.add_argument("--test", nargs="+", default=None, metavar="SPEC",
                    help="test data (default: the real data's #test split)")
     m.add_argument("--out", default=None, metavar="DIR", help="experiment folder")
-    m.add_argument("--model", choices=("rgb", "raw", "raw-cam"), default=None,
-                   help="model kind (default raw-cam)")
+    m.add_argument("--model", choices=MODEL_KINDS, default=None,
+                   help=f"model kind (default {DEFAULT_KIND})")
     m.add_argument("--shares", default=None,
                    help="synthetic shares in percent (default 0,25,50,75)")
     m.add_argument("--no-finetune", dest="finetune", action="store_const", const=False,
@@ -269,7 +270,7 @@ def run_mix(args: argparse.Namespace) -> int:
         if missing:
             raise InputError(f"{', '.join(missing)} required (or --from DIR)")
         cfg = mix.make_config(args.real, args.synth, test=args.test,
-                              model=args.model or "raw-cam", preset=args.preset or "cpu-small",
+                              model=args.model or DEFAULT_KIND, preset=args.preset or "cpu-small",
                               seeds=args.seeds or 1,
                               shares=mix.parse_shares(args.shares) if args.shares
                               else mix.DEFAULT_SHARES,

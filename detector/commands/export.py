@@ -6,13 +6,17 @@ import argparse
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from ..model.kinds import KINDS
+
+    camera_kinds = " or ".join(name for name, spec in KINDS.items() if spec.camera)
     p = sub.add_parser(
         "export",
-        help="export a checkpoint to ONNX (image, and cameras for raw-cam, as named inputs)",
+        help=f"export a checkpoint to ONNX (image, and cameras for {camera_kinds}, as named "
+             "inputs)",
         description=(
             "Write the checkpoint's detector as an ONNX graph for onnxruntime and other "
             "runtimes. Inputs: 'image' (C x H x W float32 in [0, 1], H and W dynamic; the raw "
-            "input transform and normalisation are inside the graph) and, for raw-cam, "
+            f"input transform and normalisation are inside the graph) and, for {camera_kinds}, "
             "'cameras' (1 x 4: iso, exposure_time_s, f_number, focal_length_mm). Outputs: "
             "'boxes' (K x 4 xyxy pixels), 'labels' (K), 'scores' (K). With --check, "
             "onnxruntime and PyTorch run the same seeded input and their detections are "

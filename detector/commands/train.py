@@ -1,25 +1,21 @@
-"""``detector train --data SPEC... --model rgb|raw|raw-cam --out runs/NAME``: train a detector."""
+"""``detector train --data SPEC... --model KIND --out runs/NAME``: train a detector.
+
+Every option is declared once, in :data:`TRAIN_OPTIONS`: its flag, the setting it fills
+(a :class:`~detector.engine.config.TrainConfig` field or ``model_options.NAME``, a
+:class:`~detector.model.ModelConfig` knob) and its argparse keywords. A setting is taken
+from, in order of precedence: its flag or ``--set KEY=VALUE`` (both for one setting is an
+error), the ``--preset`` recipe, the TrainConfig default.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any, NamedTuple
 
-from ..device import add_device_argument
+from ..device import DEVICE_CHOICES
 from ..errors import InputError
-
-#: argparse dest -> ModelConfig knob (collected into TrainConfig.model_options).
-MODEL_OPTION_ARGS = {
-    "box_batch_size": "box_batch_size_per_image",
-    "box_head_width": "box_head_width",
-    "rpn_batch_size": "rpn_batch_size_per_image",
-    "norm": "norm",
-    "trainable_layers": "trainable_layers",
-    "stem": "stem",
-    "fpn_channels": "fpn_channels",
-    "input_transform": "input_transform",
-    "anchor_sizes": "anchor_sizes",
-}
+from ..model.kinds import ALL_REPRESENTATIONS, DEFAULT_KIND, KINDS, MODEL_KINDS, kinds_phrase
 
 
 def _positive_int(text: str) -> int:
@@ -49,110 +45,151 @@ def _float_list(text: str) -> list[list[float]]:
     return [[v] for v in sizes]
 
 
+class TrainOption(NamedTuple):
+    """One ``detector train`` option: ``flag``, the setting it fills (``target``: a TrainConfig
+    field or ``model_options.NAME``; ``None``: a command option, its value under ``dest``)
+    and its argparse keywords (``default`` is ``None`` unless given: not set)."""
+
+    flag: str
+    target: str | None
+    kwargs: dict[str, Any]
+    dest: str | None = None
+
+
+def _opt(flag: str, target: str | None, **kwargs) -> TrainOption:
+    dest = kwargs.pop("dest", None) or target or flag.lstrip("-").replace("-", "_")
+    return TrainOption(flag, target, kwargs, dest)
+
+
+KIND_CHOICES = tuple(MODEL_KINDS)
+
+
+def _representations_help() -> str:
+    """``rgb for --model rgb; mosaic (default) or packed for --model raw, raw-cam``."""
+    by_inputs: dict[tuple[str, ...], list[str]] = {}
+    for spec in KINDS.values():
+        by_inputs.setdefault(spec.representations, []).append(spec.name)
+    return "; ".join(
+        " or ".join(r + (" (default)" if i == 0 and len(reps) > 1 else "")
+                    for i, r in enumerate(reps)) + f" for --model {', '.join(kinds)}"
+        for reps, kinds in by_inputs.items())
+
+#: Every option of ``detector train``, in ``--help`` order.
+TRAIN_OPTIONS: tuple[TrainOption, ...] = (
+    _opt("--data", "data", nargs="+", metavar="SPEC",
+         help="training data: [KIND:]PATH[#SPLIT][@WEIGHT] ... (weights mix datasets)"),
+    _opt("--val", "val", nargs="+", metavar="SPEC",
+         help="validation data evaluated after each epoch (mAP in metrics.csv; best.pt is the "
+              "best val mAP@0.5)"),
+    _opt("--model", "model", choices=KIND_CHOICES, help=f"model kind (default {DEFAULT_KIND})"),
+    _opt("--representation", "representation", choices=ALL_REPRESENTATIONS,
+         help=f"input: {_representations_help()}"),
+    _opt("--out", None, required=True, metavar="DIR", help="run folder, e.g. runs/NAME"),
+    _opt("--epochs", "epochs", type=_positive_int, help="epochs (default 500)"),
+    _opt("--batch", "batch", type=_positive_int, help="images per step (default 4)"),
+    _opt("--lr", "lr", type=float, help="base learning rate (default 0.002)"),
+    _opt("--momentum", "momentum", type=float, help="SGD momentum (default 0.9)"),
+    _opt("--weight-decay", "weight_decay", type=float, help="default 1e-4"),
+    _opt("--schedule", "schedule", choices=("step", "cosine"),
+         help="lr decay after warm-up (default step)"),
+    _opt("--lr-steps", "lr_steps", type=_int_list, metavar="E1,E2",
+         help="step schedule: epochs at which the lr is multiplied by 0.1 (default 2/3 and "
+              "8/9 of --epochs)"),
+    _opt("--warmup-iters", "warmup_iters", type=int,
+         help="linear warm-up steps (default min(500, one epoch))"),
+    _opt("--grad-clip", "grad_clip", type=float, metavar="NORM",
+         help="clip the gradient norm to this (default: no clipping)"),
+    _opt("--backbone", "backbone", choices=("resnet50", "resnet18", "mobilenet_v3"),
+         help="image branch (default resnet50, the paper's)"),
+    _opt("--backbone-weights", "backbone_weights", metavar="FILE",
+         help="local state dict for the backbone (e.g. torchvision's resnet50 ImageNet file); "
+              "default random init"),
+    _opt("--gate", "gate", choices=("multiply", "film"),
+         help="raw-cam fusion: multiply (the paper's) or film (scale and shift)"),
+    _opt("--no-attention", "attention", action="store_const", const=False,
+         help="raw-cam: drop the camera branch's self-attention"),
+    _opt("--augment", "augment", choices=("flip", "none"),
+         help="training augmentation (default flip: Bayer-phase-preserving h-flip)"),
+    _opt("--train-difficult", "train_difficult", action="store_const", const=True,
+         help="train on boxes marked difficult as ordinary boxes (default: ignore regions, "
+              "neither positive nor negative, as evaluation ignores them)"),
+    _opt("--camera-lr-factor", "camera_lr_factor", type=float, metavar="F",
+         help="raw-cam: the camera branch's lr as a multiple of --lr (default 10; its gate "
+              "gets no weight decay)"),
+    _opt("--input-transform", "model_options.input_transform", choices=("linear", "sqrt"),
+         help="raw kinds: pointwise transform of the normalised raw value before the network "
+              "(default linear; sqrt: variance-stabilising)"),
+    _opt("--fpn-channels", "model_options.fpn_channels", type=_positive_int,
+         help="width of the FPN levels and RPN head (default 256; 128 is a CPU-scale choice)"),
+    _opt("--anchor-sizes", "model_options.anchor_sizes", type=_float_list, metavar="S0,S1,...",
+         help="one anchor size (px of the model's input) per FPN level (default: fitted to the "
+              "training boxes, see anchors.json in the run folder)"),
+    _opt("--box-batch-size", "model_options.box_batch_size_per_image", type=_positive_int,
+         help="RoIs sampled per image for the box head (default 512; 64 is a CPU-scale "
+              "choice)"),
+    _opt("--box-head-width", "model_options.box_head_width", type=_positive_int,
+         help="width of the two-layer box head (default 1024)"),
+    _opt("--rpn-batch-size", "model_options.rpn_batch_size_per_image", type=_positive_int,
+         help="anchors sampled per image for the RPN loss (default 256)"),
+    _opt("--norm", "model_options.norm", choices=("batch", "frozen", "group"),
+         help="backbone normalisation (default group; frozen with --backbone-weights)"),
+    _opt("--trainable-layers", "model_options.trainable_layers", type=int,
+         help="backbone stages trained from the top (default all; 3 with weights); raw stems "
+              "always train"),
+    _opt("--stem", "model_options.stem", choices=("direct", "replicate"),
+         help="mosaic into the stem: direct (1 channel, default) or replicate (copied to 3 "
+              "channels, to reuse RGB weights unchanged)"),
+    _opt("--fill-policy", "fill_policy", choices=("error", "median"),
+         help="missing camera settings: error (default) or the median of the data"),
+    _opt("--seed", "seed", type=int, help="seed (default 0)"),
+    _opt("--workers", "workers", type=int, help="data loader workers (default 0)"),
+    _opt("--val-every", "val_every", type=_positive_int,
+         help="validate every N epochs (default 1)"),
+    _opt("--resume", None, action="store_true",
+         help="continue the run in --out from its last.pt (same settings)"),
+    _opt("--preset", None, metavar="NAME",
+         help="start from an experiment recipe (smoke, cpu-small, paper: see 'detector "
+              "experiment table1 --help'); options given here override it"),
+    _opt("--set", None, dest="overrides", action="append", metavar="KEY=VALUE",
+         help="set any training setting, e.g. --set lr=0.005 --set "
+              "model_options.fpn_channels=128 (repeatable; a setting's own flag and --set "
+              "may not both give it)"),
+    _opt("--threads", None, type=_positive_int,
+         help="torch CPU threads (default: torch's, one per core); use 1 when other jobs "
+              "share the CPU"),
+    _opt("--amp", "amp", action="store_const", const=True,
+         help="mixed precision: autocast to bfloat16 on the CPU, float16 with a gradient "
+              "scaler (and channels_last) on CUDA"),
+    _opt("--per-image-sampling", "per_image_sampling", action="store_const", const=True,
+         help="draw the RPN and RoI loss samples of each image from a seed of (seed, epoch, "
+              "position in the epoch) instead of torch's global RNG: always on under "
+              "torchrun; give it to a one-process run that should match one"),
+    _opt("--quiet", None, action="store_true", help="no progress bars"),
+    _opt("--device", "device", metavar="|".join(DEVICE_CHOICES),
+         help="where to run (auto: CUDA when present, else CPU; default auto)"),
+)
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "train",
-        help="train a Faster R-CNN (rgb, raw, or raw-cam with camera parameters)",
+        help=f"train a Faster R-CNN ({kinds_phrase()}; see --model)",
         description=(
-            "Train torchvision's Faster R-CNN on canonical datasets: 'rgb' on the sRGB "
-            "renditions, 'raw' on the Bayer mosaic, 'raw-cam' on the mosaic plus ISO, exposure "
-            "time, F-number and focal length (the paper's camera branch). SGD with momentum and "
+            "Train torchvision's Faster R-CNN on canonical datasets: "
+            + ", ".join(k.summary for k in KINDS.values()) + ". SGD with momentum and "
             "weight decay, linear warm-up, step or cosine decay; defaults are the paper's "
             "(batch 4, lr 0.002, 500 epochs). Writes config.yaml, camera_stats.json, "
             "metrics.csv, TensorBoard logs (tb/), last.pt every epoch and best.pt to --out. "
             "--resume continues a stopped run to the same final weights."),
     )
-    p.add_argument("--data", nargs="+", metavar="SPEC", default=None,
-                   help="training data: [KIND:]PATH[#SPLIT][@WEIGHT] ... (weights mix datasets)")
-    p.add_argument("--val", nargs="+", metavar="SPEC", default=None,
-                   help="validation data evaluated after each epoch (mAP in metrics.csv; "
-                        "best.pt is the best val mAP@0.5)")
-    p.add_argument("--model", choices=("rgb", "raw", "raw-cam"), default=None,
-                   help="model kind (default raw-cam)")
-    p.add_argument("--representation", choices=("rgb", "mosaic", "packed"), default=None,
-                   help="input: rgb for --model rgb; mosaic (1 channel, default) or packed "
-                        "(4 channels) for raw kinds")
-    p.add_argument("--out", required=True, metavar="DIR", help="run folder, e.g. runs/NAME")
-    p.add_argument("--epochs", type=_positive_int, default=None, help="epochs (default 500)")
-    p.add_argument("--batch", type=_positive_int, default=None, help="images per step (default 4)")
-    p.add_argument("--lr", type=float, default=None, help="base learning rate (default 0.002)")
-    p.add_argument("--momentum", type=float, default=None, help="SGD momentum (default 0.9)")
-    p.add_argument("--weight-decay", type=float, default=None, help="default 1e-4")
-    p.add_argument("--schedule", choices=("step", "cosine"), default=None,
-                   help="lr decay after warm-up (default step)")
-    p.add_argument("--lr-steps", type=_int_list, default=None, metavar="E1,E2",
-                   help="step schedule: epochs at which the lr is multiplied by 0.1 "
-                        "(default 2/3 and 8/9 of --epochs)")
-    p.add_argument("--warmup-iters", type=int, default=None,
-                   help="linear warm-up steps (default min(500, one epoch))")
-    p.add_argument("--grad-clip", type=float, default=None, metavar="NORM",
-                   help="clip the gradient norm to this (default: no clipping)")
-    p.add_argument("--backbone", choices=("resnet50", "resnet18", "mobilenet_v3"), default=None,
-                   help="image branch (default resnet50, the paper's)")
-    p.add_argument("--backbone-weights", default=None, metavar="FILE",
-                   help="local state dict for the backbone (e.g. torchvision's resnet50 "
-                        "ImageNet file); default random init")
-    p.add_argument("--gate", choices=("multiply", "film"), default=None,
-                   help="raw-cam fusion: multiply (the paper's) or film (scale and shift)")
-    p.add_argument("--no-attention", dest="attention", action="store_const", const=False,
-                   default=None, help="raw-cam: drop the camera branch's self-attention")
-    p.add_argument("--augment", choices=("flip", "none"), default=None,
-                   help="training augmentation (default flip: Bayer-phase-preserving h-flip)")
-    p.add_argument("--train-difficult", dest="train_difficult", action="store_const",
-                   const=True, default=None,
-                   help="train on boxes marked difficult as ordinary boxes (default: ignore "
-                        "regions, neither positive nor negative, as evaluation ignores them)")
-    p.add_argument("--camera-lr-factor", type=float, default=None, metavar="F",
-                   help="raw-cam: the camera branch's lr as a multiple of --lr (default 10; "
-                        "its gate gets no weight decay)")
-    p.add_argument("--input-transform", choices=("linear", "sqrt"), default=None,
-                   help="raw kinds: pointwise transform of the normalised raw value before "
-                        "the network (default linear; sqrt: variance-stabilising)")
-    p.add_argument("--fpn-channels", type=_positive_int, default=None,
-                   help="width of the FPN levels and RPN head (default 256; 128 is a CPU-scale "
-                        "choice)")
-    p.add_argument("--anchor-sizes", type=_float_list, default=None, metavar="S0,S1,...",
-                   help="one anchor size (px of the model's input) per FPN level (default: "
-                        "fitted to the training boxes, see anchors.json in the run folder)")
-    p.add_argument("--box-batch-size", type=_positive_int, default=None,
-                   help="RoIs sampled per image for the box head (default 512; 64 is a "
-                        "CPU-scale choice)")
-    p.add_argument("--box-head-width", type=_positive_int, default=None,
-                   help="width of the two-layer box head (default 1024)")
-    p.add_argument("--rpn-batch-size", type=_positive_int, default=None,
-                   help="anchors sampled per image for the RPN loss (default 256)")
-    p.add_argument("--norm", choices=("batch", "frozen", "group"), default=None,
-                   help="backbone normalisation (default group; frozen with --backbone-weights)")
-    p.add_argument("--trainable-layers", type=int, default=None,
-                   help="backbone stages trained from the top (default all; 3 with weights); "
-                        "raw stems always train")
-    p.add_argument("--stem", choices=("direct", "replicate"), default=None,
-                   help="mosaic into the stem: direct (1 channel, default) or replicate "
-                        "(copied to 3 channels, to reuse RGB weights unchanged)")
-    p.add_argument("--fill-policy", choices=("error", "median"), default=None,
-                   help="missing camera settings: error (default) or the median of the data")
-    p.add_argument("--seed", type=int, default=None, help="seed (default 0)")
-    p.add_argument("--workers", type=int, default=None, help="data loader workers (default 0)")
-    p.add_argument("--val-every", type=_positive_int, default=None,
-                   help="validate every N epochs (default 1)")
-    p.add_argument("--resume", action="store_true",
-                   help="continue the run in --out from its last.pt (same settings)")
-    p.add_argument("--preset", default=None, metavar="NAME",
-                   help="start from an experiment recipe (smoke, cpu-small, paper: see "
-                        "'detector experiment table1 --help'); options given here override it")
-    p.add_argument("--threads", type=_positive_int, default=None,
-                   help="torch CPU threads (default: torch's, one per core); use 1 when other "
-                        "jobs share the CPU")
-    p.add_argument("--amp", action="store_const", const=True, default=None,
-                   help="mixed precision: autocast to bfloat16 on the CPU, float16 with a "
-                        "gradient scaler (and channels_last) on CUDA")
-    p.add_argument("--per-image-sampling", action="store_const", const=True, default=None,
-                   help="draw the RPN and RoI loss samples of each image from a seed of (seed, "
-                        "epoch, position in the epoch) instead of torch's global RNG: always "
-                        "on under torchrun; give it to a one-process run that should match one")
-    p.add_argument("--quiet", action="store_true", help="no progress bars")
-    add_device_argument(p)
-    p.set_defaults(func=run, device=None)
+    for opt in TRAIN_OPTIONS:
+        kwargs = dict(opt.kwargs)
+        if kwargs.get("action") not in ("store_true",):
+            kwargs.setdefault("default", None)
+        if "action" not in kwargs and "choices" not in kwargs:  # argparse's own, not the dest's
+            kwargs.setdefault("metavar", opt.flag.lstrip("-").replace("-", "_").upper())
+        p.add_argument(opt.flag, dest=opt.dest, **kwargs)
+    p.set_defaults(func=run)
 
 
 def preset_fields(name: str, model: str) -> dict:
@@ -164,32 +201,36 @@ def preset_fields(name: str, model: str) -> dict:
     return fields
 
 
-def config_from_args(args: argparse.Namespace):
-    """(TrainConfig, names of the settings given on the command line)."""
-    from ..engine.train import TrainConfig
+def given_settings(args: argparse.Namespace) -> dict[str, Any]:
+    """``{setting: value}`` of every setting the command line gives, by flag or ``--set``
+    (``model_options.NAME`` keys for model knobs)."""
+    from ..engine.config import parse_set
 
-    given: set[str] = set()
-    kw = {}
-    for name in ("data", "val", "model", "representation", "epochs", "batch", "lr", "momentum",
-                 "weight_decay", "schedule", "lr_steps", "warmup_iters", "grad_clip", "backbone",
-                 "backbone_weights", "gate", "attention", "augment", "train_difficult",
-                 "camera_lr_factor",
-                 "fill_policy", "seed",
-                 "workers", "device", "val_every", "amp", "per_image_sampling"):
-        v = getattr(args, name, None)
-        if v is not None:
-            kw[name] = v
-            given.add(name)
-    options = {MODEL_OPTION_ARGS[a]: getattr(args, a) for a in MODEL_OPTION_ARGS
-               if getattr(args, a, None) is not None}
+    flags = {o.target: getattr(args, o.dest) for o in TRAIN_OPTIONS
+             if o.target is not None and getattr(args, o.dest, None) is not None}
+    overrides = parse_set(getattr(args, "overrides", None))
+    flag_of = {o.target: o.flag for o in TRAIN_OPTIONS if o.target is not None}
+    for key in overrides:
+        if key in flags:
+            raise InputError(f"--set {key} and {flag_of[key]} both set {key}; give it once")
+    if "out" in overrides:
+        raise InputError("--set out: the run folder is --out")
+    return {**flags, **overrides}
+
+
+def config_from_args(args: argparse.Namespace):
+    """(TrainConfig, names of the settings given on the command line or by the preset)."""
+    from ..engine.config import TrainConfig, apply_config_overrides
+
+    settings = given_settings(args)
+    base: dict[str, Any] = {}
     if getattr(args, "preset", None):
-        base = preset_fields(args.preset, kw.get("model", "raw-cam"))
-        options = {**base.pop("model_options", {}), **options}
-        kw = {**base, **kw}
-        given |= set(base)
-    if options:
-        kw["model_options"] = options
-        given.add("model_options")
+        base = preset_fields(args.preset, settings.get("model", DEFAULT_KIND))
+    kw = apply_config_overrides(base, settings)
+    given = set(base) | {key.partition(".")[0] for key in settings}
+    if "model_options" in kw and not kw["model_options"]:
+        del kw["model_options"]
+        given.discard("model_options")
     if args.quiet:
         kw["progress"] = False
     if "data" not in kw:

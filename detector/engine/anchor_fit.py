@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from .train import TrainConfig
+    from .config import TrainConfig
 
 
 def training_box_samples(dataset, representation: str, include_difficult: bool = False,
@@ -53,8 +53,7 @@ def fit_anchors(cfg: "TrainConfig", train_ds, model_kwargs: dict) -> dict:
     from ..model.anchors import anchor_coverage, feature_shapes, fit_anchor_sizes
     from ..model.backbone import FPN_LEVELS, default_anchor_sizes
 
-    mc = ModelConfig(kind="raw" if cfg.model == "raw-cam" else cfg.model,
-                     **{k: v for k, v in model_kwargs.items() if k not in ("gate", "attention")})
+    mc = ModelConfig(kind=cfg.model, **model_kwargs)
     with torch.random.fork_rng():
         probe = build_from_config(mc).frcnn.backbone.inner.eval()
     shapes: dict[tuple[int, int], list] = {}

@@ -73,6 +73,19 @@ def context_from_env(environ=None) -> DistContext:
     return DistContext(rank=rank, world_size=world, local_rank=local)
 
 
+def check_global_batch(ctx: DistContext, batch: int) -> None:
+    """An :class:`InputError` unless the global ``batch`` gives every process an item.
+
+    >>> check_global_batch(DistContext(0, 2, 0), 1)
+    Traceback (most recent call last):
+    ...
+    rawsight_format.errors.InputError: --batch 1 is the global batch: it must be at least the number of processes (2)
+    """
+    if batch < ctx.world_size:
+        raise InputError(f"--batch {batch} is the global batch: it must be at least the "
+                         f"number of processes ({ctx.world_size})")
+
+
 def init_distributed(ctx: DistContext, device, batch: int):
     """Join the process group (NCCL on CUDA, gloo on the CPU) once per process; returns the
     rank's device (``cuda:LOCAL_RANK`` on CUDA). ``batch`` is the global batch."""
@@ -81,9 +94,7 @@ def init_distributed(ctx: DistContext, device, batch: int):
 
     if not ctx.enabled:
         return device
-    if batch < ctx.world_size:
-        raise InputError(f"--batch {batch} is the global batch: it must be at least the "
-                         f"number of processes ({ctx.world_size})")
+    check_global_batch(ctx, batch)
     if device.type == "cuda":
         device = torch.device("cuda", ctx.local_rank)
         torch.cuda.set_device(device)
@@ -201,7 +212,8 @@ def joined(ctx: DistContext, device):
     """The process group for the block: joined on entry (:func:`init_distributed`) and left on
     exit, unless the caller already joined it (then the caller leaves it). A command that
     trains several runs (``detector experiment``) holds it across them; each run's
-    :func:`detector.engine.train.train` then neither joins nor leaves. Yields the rank's
+    :func:`detector.engine.train.train` (which trains inside this block too) then neither
+    joins nor leaves. Yields the rank's
     device."""
     import torch.distributed as dist
 
@@ -236,6 +248,7 @@ def on_main(ctx: DistContext, fn, *args, **kwargs):
     return result
 
 
-__all__ = ["DistContext", "context_from_env", "init_distributed", "plan_epoch", "reduce_mean",
+__all__ = ["DistContext", "context_from_env", "check_global_batch", "init_distributed",
+           "plan_epoch", "reduce_mean",
            "broadcast", "barrier", "gathered_inference", "wrap_model", "shutdown",
            "joined", "on_main"]

@@ -31,6 +31,7 @@ from rawsight_format.atomic import atomic_path
 
 from ..data import CATEGORIES
 from ..errors import InputError
+from ..model.kinds import MODEL_KINDS, kind_spec
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
 COLOURS = {1: (255, 64, 64), 2: (64, 220, 64), 3: (80, 160, 255)}
@@ -225,16 +226,18 @@ def check_input_kind(path: str, kind: str) -> str:
         raise InputError(f"{path}: a folder without manifest.json is not a canonical dataset")
     if not p.exists():
         raise InputError(f"{path}: no such file")
+    raw_input = kind_spec(kind).raw_input
     if p.suffix.lower() in IMAGE_SUFFIXES:
-        if kind != "rgb":
+        if raw_input:
             raise InputError(f"{path}: an RGB image, but the checkpoint's model is a {kind} model "
                              "that reads raw Bayer data; give it a raw file or a canonical "
                              "dataset")
         return "rgb"
-    if kind == "rgb":
+    if not raw_input:
+        raw_kinds = [k for k in MODEL_KINDS if kind_spec(k).raw_input]
         raise InputError(f"{path}: a raw file, but the checkpoint's model is an RGB model (it "
                          "reads sRGB images); give it an RGB image or a canonical dataset "
-                         "with rgb/ renditions, or use a raw or raw-cam checkpoint")
+                         f"with rgb/ renditions, or use a {' or '.join(raw_kinds)} checkpoint")
     return "raw"
 
 

@@ -28,6 +28,11 @@ restarts the unfinished epoch from ``last.pt`` and ends with bit-identical weigh
 ``torchrun`` the run is split across processes (:mod:`detector.engine.distributed`);
 ``amp`` trains under autocast (:mod:`detector.engine.train_step`).
 
+The loop is :class:`DetectorTrainer` (:mod:`detector.engine.trainer`: a step is the
+:class:`~detector.engine.train_step.Stepper`'s forward, backward and optimiser step); logging,
+validation, checkpoints and the rest are its hooks (:mod:`detector.engine.hooks`). The
+settings and the lr schedule are :mod:`detector.engine.config`.
+
 Boxes marked difficult (``iscrowd``; evaluation ignores them) are ignore regions in both
 samplers: anchors and proposals on them are neither positive nor negative
 (:mod:`detector.model.ignore_regions`); ``train_difficult`` makes them ordinary boxes.
@@ -41,22 +46,15 @@ the base lr, and no weight decay on its gate (``alpha`` or the FiLM head), which
 zero so that raw-cam starts equal to raw; weight decay would pull it back to the identity.
 Its gradient norm and the spread of its gate (min / mean / max over channels and images)
 are logged per step to TensorBoard and per epoch to ``metrics.csv``.
-
-The defaults follow the paper: batch 4, lr 0.002, 500 epochs, SGD (momentum 0.9 and weight
-decay 1e-4 are torchvision's detection reference values; the paper gives none). The step
-schedule divides the lr by 10 at 2/3 and 8/9 of the epochs (Detectron's 1x schedule).
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
 import math
-import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -64,115 +62,40 @@ from rawsight_format.atomic import atomic_write_text
 
 from ..errors import InputError
 from ..model.sampling import with_sampling_seed
-from .anchor_fit import fit_anchors, training_box_samples  # noqa: F401
+from .anchor_fit import fit_anchors
 from .camera_branch import camera_branch_stats, param_groups
+from .config import (
+    METRIC_KEYS,
+    RESUMABLE_OVERRIDES,
+    TrainConfig,
+    lr_factor,
+    resume_config,
+    schedule_of,
+)
 from .distributed import (
-    barrier,
-    broadcast,
+    DistContext,
+    check_global_batch,
     context_from_env,
-    gathered_inference,
-    init_distributed,
+    joined,
     plan_epoch,
     reduce_mean,
-    shutdown,
     wrap_model,
 )
-from .train_step import Stepper, cpu_has_native_bf16, prepare_model
-
-LOSS_KEYS = ("loss_classifier", "loss_box_reg", "loss_objectness", "loss_rpn_box_reg")
-METRIC_KEYS = ("map_50", "map_75", "map")
-#: Per-epoch means of the camera branch's training statistics (raw-cam; see camera_branch_stats).
-CAMERA_KEYS_LOGGED = ("camera_grad_norm", "gate_min", "gate_mean", "gate_max")
-#: Settings ``--resume`` may change (the rest must match the saved run).
-RESUMABLE_OVERRIDES = ("epochs", "workers", "device", "progress", "val_every")
-
-
-class NonFiniteLossError(InputError):
-    """Training stopped: a loss became NaN or infinite (the message says where)."""
-
-
-@dataclass
-class TrainConfig:
-    """One training job. ``None`` fields are resolved by :meth:`resolved`."""
-
-    data: list[str]
-    out: str
-    model: str = "raw-cam"                  # rgb | raw | raw-cam
-    representation: str | None = None       # rgb | mosaic | packed (None: the kind's default)
-    val: list[str] | None = None
-    epochs: int = 500
-    batch: int = 4
-    lr: float = 0.002
-    momentum: float = 0.9
-    weight_decay: float = 1e-4
-    schedule: str = "step"                  # step | cosine
-    lr_steps: list[int] | None = None       # step schedule: epochs where lr *= lr_gamma
-    lr_gamma: float = 0.1
-    warmup_iters: int | None = None         # None: min(500, one epoch's steps)
-    warmup_factor: float = 0.001
-    backbone: str = "resnet50"
-    backbone_weights: str | None = None
-    gate: str = "multiply"
-    attention: bool = True
-    model_options: dict[str, Any] = field(default_factory=dict)  # other ModelConfig knobs
-    fit_image_stats: bool = True            # raw kinds: image_mean/std from the training data
-    augment: str = "flip"                   # flip | none
-    train_difficult: bool = False           # True: VOC-difficult (iscrowd) boxes join the losses
-    camera_lr_factor: float = 10.0          # raw-cam: the camera branch's lr / the base lr
-    fill_policy: str = "error"              # missing camera settings: error | median
-    seed: int = 0
-    workers: int = 0
-    device: str = "auto"
-    val_every: int = 1
-    best_metric: str = "map_50"
-    grad_clip: float | None = None
-    progress: bool = True
-    init_checkpoint: str | None = None      # fine-tuning: start from this checkpoint's model
-    samples_per_epoch: int | None = None    # weighted mixes: draws per epoch (None: the mix's size)
-    amp: bool = False                       # autocast: bf16 on the CPU, fp16 + GradScaler on CUDA
-    per_image_sampling: bool = False        # RPN/RoI samples per image from (seed, epoch, position)
-
-    def resolved(self, steps_per_epoch: int) -> "TrainConfig":
-        """A copy with every ``None`` default made explicit and all values checked."""
-        c = dataclasses.replace(self, data=list(self.data),
-                                val=list(self.val) if self.val else None,
-                                model_options=dict(self.model_options))
-        if c.model not in ("rgb", "raw", "raw-cam"):
-            raise InputError(f"--model must be rgb, raw or raw-cam, got {c.model!r}")
-        if c.representation is None:
-            c.representation = "rgb" if c.model == "rgb" else "mosaic"
-        for name in ("epochs", "batch", "val_every"):
-            if int(getattr(c, name)) < 1:
-                raise InputError(f"--{name.replace('_', '-')} must be a positive integer")
-        if not (math.isfinite(c.lr) and c.lr > 0):
-            raise InputError(f"--lr must be a positive number, got {c.lr}")
-        if c.schedule not in ("step", "cosine"):
-            raise InputError(f"--schedule must be step or cosine, got {c.schedule!r}")
-        if c.lr_steps is None:
-            c.lr_steps = sorted({max(1, round(c.epochs * 2 / 3)), max(1, round(c.epochs * 8 / 9))})
-        c.lr_steps = [int(s) for s in c.lr_steps]
-        if c.warmup_iters is None:
-            c.warmup_iters = int(min(500, steps_per_epoch))
-        if c.warmup_iters < 0:
-            raise InputError("--warmup-iters must be >= 0")
-        if c.augment not in ("flip", "none"):
-            raise InputError(f"--augment must be flip or none, got {c.augment!r}")
-        if c.best_metric not in METRIC_KEYS:
-            raise InputError(f"best_metric must be one of {METRIC_KEYS}")
-        if c.workers < 0:
-            raise InputError("--workers must be >= 0")
-        if not (math.isfinite(c.camera_lr_factor) and c.camera_lr_factor > 0):
-            raise InputError(f"--camera-lr-factor must be a positive number, got "
-                             f"{c.camera_lr_factor}")
-        return c
-
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "TrainConfig":
-        names = {f.name for f in dataclasses.fields(cls)}
-        return cls(**{k: v for k, v in d.items() if k in names})
+from .hooks import (
+    CAMERA_KEYS_LOGGED,
+    BestCheckpoint,
+    Callbacks,
+    CameraBranchStats,
+    Checkpoint,
+    EpochTimer,
+    Hooks,
+    Logging,
+    NonFiniteLossError,
+    NonFiniteLossGuard,
+    Validation,
+)
+from .train_step import Stepper, prepare_model
+from .trainer import LOSS_KEYS, HookBase, TrainerBase
 
 
 @dataclass
@@ -184,42 +107,6 @@ class TrainResult:
     best: dict | None
     last_checkpoint: Path
     best_checkpoint: Path | None
-
-
-class Hooks:
-    """Callbacks for tests and tools: ``on_step(epoch, step, losses)`` after every step,
-    ``on_epoch_end(epoch, record)`` after an epoch's checkpoint is written (a true return
-    value stops the run there, e.g. once a target mAP is reached)."""
-
-    def on_step(self, epoch: int, step: int, losses: Mapping[str, float]) -> None:
-        pass
-
-    def on_epoch_end(self, epoch: int, record: Mapping[str, Any]) -> bool | None:
-        return None
-
-
-def lr_factor(iteration: int, *, steps_per_epoch: int, epochs: int, schedule: str,
-              lr_steps: Sequence[int], lr_gamma: float, warmup_iters: int,
-              warmup_factor: float) -> float:
-    """Multiplier of the base lr at optimiser step ``iteration`` (0-based).
-
-    >>> kw = dict(steps_per_epoch=10, epochs=9, schedule="step", lr_steps=[6, 8],
-    ...           lr_gamma=0.1, warmup_iters=5, warmup_factor=0.001)
-    >>> [round(lr_factor(i, **kw), 4) for i in (0, 5, 59, 60, 85)]
-    [0.001, 1.0, 1.0, 0.1, 0.01]
-    """
-    if warmup_iters > 0 and iteration < warmup_iters:
-        alpha = iteration / warmup_iters
-        warm = warmup_factor * (1 - alpha) + alpha
-    else:
-        warm = 1.0
-    if schedule == "cosine":
-        total = max(1, steps_per_epoch * epochs)
-        decay = 0.5 * (1 + math.cos(math.pi * min(iteration, total) / total))
-    else:
-        epoch = iteration // max(1, steps_per_epoch)
-        decay = lr_gamma ** sum(1 for s in lr_steps if epoch >= s)
-    return warm * decay
 
 
 def epoch_order(n: int, epoch: int, seed: int, weights=None) -> list[int]:
@@ -268,47 +155,131 @@ def fit_image_stats(dataset, max_images: int = 32, transform: str = "linear"
     return [float(v) for v in mean], [float(v) for v in std]
 
 
-def _write_csv(path: Path, history: list[dict]) -> None:
-    cols = ["epoch", "iterations", "lr", "loss", *LOSS_KEYS, *(f"val_{k}" for k in METRIC_KEYS),
-            *CAMERA_KEYS_LOGGED, "seconds", "val_seconds"]
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
-    w.writeheader()
-    for rec in history:
-        w.writerow({k: ("" if rec.get(k) is None else rec.get(k)) for k in cols})
-    atomic_write_text(path, buf.getvalue())
+class DetectorTrainer(TrainerBase):
+    """The trainer of one ``detector train`` job: its step (:meth:`run_step`) is the
+    :class:`~detector.engine.train_step.Stepper`'s; an epoch's batches are the seeded
+    :func:`epoch_order` cut into this rank's share (:func:`~.distributed.plan_epoch`).
+
+    Besides :class:`~.trainer.TrainerBase`'s state, hooks read ``cfg`` (resolved),
+    ``train_config`` (its dict, saved in checkpoints), ``ctx``, ``device``, ``stepper``,
+    ``steps_per_epoch``, the step's ``batch_targets`` / ``batch_cameras`` (on ``device``)
+    and ``checkpointed_epoch`` (the last epoch in ``last.pt``, ``None`` before one)."""
+
+    def __init__(self, cfg: TrainConfig, model, optimizer, scheduler, hooks: list[HookBase], *,
+                 ctx: DistContext, device, train_ds, weights, steps_per_epoch: int) -> None:
+        super().__init__(model, optimizer, scheduler, hooks)
+        self.cfg, self.train_config = cfg, cfg.to_dict()
+        self.ctx, self.device = ctx, device
+        self.train_ds, self.weights, self.steps_per_epoch = train_ds, weights, steps_per_epoch
+        params = [p for p in model.parameters() if p.requires_grad]
+        self.stepper = Stepper(wrap_model(model, ctx, device), optimizer, scheduler, params,
+                               device=device, amp=cfg.amp, grad_clip=cfg.grad_clip)
+        self.checkpointed_epoch: int | None = None
+        self.batch_targets: list[dict] = []
+        self.batch_cameras = None
+
+    def epoch_batches(self, epoch: int):
+        """``(plan step, (images, targets, cameras))`` of every step of ``epoch``."""
+        import torch
+
+        from ..data.dataset import collate
+
+        cfg, ds = self.cfg, self.train_ds
+        if hasattr(ds, "set_epoch"):
+            ds.set_epoch(epoch)
+        draws = int(cfg.samples_per_epoch or len(ds)) if self.weights is not None else len(ds)
+        plan = plan_epoch(epoch_order(draws, epoch, cfg.seed, self.weights), cfg.batch, self.ctx)
+        loader = torch.utils.data.DataLoader(
+            ds, batch_sampler=[s["indices"] for s in plan], num_workers=cfg.workers,
+            collate_fn=collate,
+            generator=torch.Generator().manual_seed(int(cfg.seed) * 7919 + epoch))
+        self.model.train()
+        return zip(plan, loader)
+
+    def run_step(self, batch) -> None:
+        """Forward, the loss reduced over ranks, backward (weighted by the rank's share of
+        the global batch), the optimiser step."""
+        plan_step, (images, targets, cameras) = batch
+        cfg, device = self.cfg, self.device
+        images = [im.to(device) for im in images]
+        if cfg.train_difficult:
+            targets = [as_ordinary_boxes(t) for t in targets]
+        targets = [{k: v.to(device) for k, v in t.items()} for t in targets]
+        if cfg.per_image_sampling:
+            targets = [with_sampling_seed(t, cfg.seed, self.epoch, pos)
+                       for t, pos in zip(targets, plan_step["positions"])]
+        self.batch_targets, self.batch_cameras = targets, cameras.to(device)
+        losses = self.stepper.forward(images, self.batch_cameras, targets)
+        loss = sum(losses.values())
+        values = {k: float(v.detach()) for k, v in losses.items()}
+        values["loss"] = float(loss.detach())
+        values = reduce_mean(values, plan_step["weight"], self.ctx)
+        self.step_loss, self.step_values = values.pop("loss"), values
+        self.call("after_forward")
+        self.stepper.backward(loss * plan_step["weight"] if self.ctx.enabled else loss)
+        self.call("after_backward")
+        self.stepper.step()
+        self.iteration += 1
+
+    def resume(self, ckpt: dict[str, Any]) -> int:
+        """Optimiser, schedule, RNG, scaler, progress and hook states of ``ckpt``; returns
+        the epoch to continue from."""
+        from ..checkpoint import restore_rng
+
+        self.optimizer.load_state_dict(ckpt["optimizer"])
+        self.scheduler.load_state_dict(ckpt["scheduler"])
+        restore_rng(ckpt["rng"])
+        self.stepper.load_state_dict(ckpt)
+        self.checkpointed_epoch = self.load_progress(ckpt)
+        return self.checkpointed_epoch
 
 
-def _dump_yaml(obj) -> str:
-    import yaml
+def open_run(cfg: TrainConfig, resume: bool, given: set[str] | None, ctx: DistContext
+             ) -> tuple[TrainConfig, dict | None]:
+    """``cfg`` (the saved run's when resuming) and the ``last.pt`` to resume, if any."""
+    from ..checkpoint import load_checkpoint
 
-    return yaml.safe_dump(obj, sort_keys=False, default_flow_style=None)
-
-
-def _check_resume(saved: dict, cfg: TrainConfig, given: set[str] | None) -> TrainConfig:
-    """The saved config with the allowed overrides of ``cfg`` applied."""
-    new = TrainConfig.from_dict(saved)
-    mine = cfg.to_dict()
-    for key in (given if given is not None else set(mine)):
-        if key in ("out",) or key not in mine:
-            continue
-        if key in RESUMABLE_OVERRIDES:
-            setattr(new, key, mine[key])
-        elif given is not None and mine[key] != saved.get(key):
-            raise InputError(f"--resume: {key} was {saved.get(key)!r} in the saved run, not "
-                             f"{mine[key]!r}; resume with the run's own settings (only "
-                             f"{', '.join(RESUMABLE_OVERRIDES)} may change)")
-    return new
+    if ctx.enabled and not cfg.per_image_sampling:  # ranks must sample as one process would
+        cfg = dataclasses.replace(cfg, per_image_sampling=True)
+    last_path = Path(cfg.out) / "last.pt"
+    if not last_path.exists():
+        return cfg.resolved(), None
+    if not resume:
+        raise InputError(f"{cfg.out} already holds a run ({last_path.name}); pass --resume to "
+                         "continue it or choose another --out")
+    ckpt = load_checkpoint(last_path)
+    if "optimizer" not in ckpt or "rng" not in ckpt or not ckpt.get("train_config"):
+        raise InputError(f"{last_path}: has no optimiser/RNG state; cannot resume from it")
+    return resume_config(ckpt["train_config"], cfg, given).resolved(), ckpt
 
 
-def _model_kwargs(cfg: TrainConfig) -> dict[str, Any]:
-    kw = dict(cfg.model_options)
-    kw.update(backbone=cfg.backbone, representation=cfg.representation, gate=cfg.gate,
-              attention=cfg.attention)
-    return kw
+def load_data(cfg: TrainConfig, datasets: tuple | None):
+    """``(train_ds, weights, mix, val_ds)``: ``datasets`` as given, or built from
+    ``cfg.data`` / ``cfg.val`` on ``cfg.representation``; checked."""
+    rep = cfg.representation
+    if datasets is not None:
+        train_ds, weights, mix, val_ds = datasets
+    else:
+        from ..data.augment import default_train_transforms
+        from ..data.spec import build_dataset
+
+        transforms = default_train_transforms() if cfg.augment == "flip" else None
+        train_ds, weights, mix = build_dataset(cfg.data, rep, transforms=transforms,
+                                               fill_policy=cfg.fill_policy, seed=cfg.seed)
+        val_ds = None
+        if cfg.val:
+            val_ds, _, _ = build_dataset(cfg.val, rep, fill_policy=cfg.fill_policy)
+    if len(train_ds) == 0:
+        raise InputError("the training data selects no items")
+    if getattr(train_ds, "representation", rep) != rep:
+        raise InputError(f"training data is {train_ds.representation!r}, the model wants "
+                         f"{rep!r}")
+    if cfg.samples_per_epoch is not None and (weights is None or int(cfg.samples_per_epoch) < 1):
+        raise InputError("samples_per_epoch needs a weighted mix of datasets and a positive count")
+    return train_ds, weights, mix, val_ds
 
 
-def _init_model(cfg: TrainConfig):
+def fine_tuning_model(cfg: TrainConfig):
     """The model of ``cfg.init_checkpoint`` (architecture, input and camera normalisation,
     weights) for fine-tuning; it must be ``cfg.model`` on ``cfg.representation``."""
     from ..checkpoint import model_from_checkpoint
@@ -318,6 +289,97 @@ def _init_model(cfg: TrainConfig):
         raise InputError(f"{cfg.init_checkpoint}: a {model.kind} model on {model.representation} "
                          f"input cannot start a {cfg.model} run on {cfg.representation}")
     return model
+
+
+def fresh_model_kwargs(cfg: TrainConfig, train_ds, announce: bool) -> tuple[dict, dict | None]:
+    """:func:`~detector.model.build_model` keywords of a fresh run: the image statistics
+    and anchor sizes fitted to the training data where the options leave them open; and
+    the anchor fit's record (``anchors.json``) or ``None``."""
+    from ..model import kind_spec
+
+    kw = cfg.model_kwargs()
+    if kind_spec(cfg.model).raw_input and cfg.fit_image_stats and "image_mean" not in kw:
+        kw["image_mean"], kw["image_std"] = fit_image_stats(
+            train_ds, transform=kw.get("input_transform", "linear"))
+    anchor_record = None
+    if kw.get("anchor_sizes") is None:
+        anchor_record = fit_anchors(cfg, train_ds, kw)
+        kw["anchor_sizes"] = anchor_record["sizes"]
+        if announce:
+            print(f"anchors fitted to {anchor_record['boxes']} training boxes: sizes "
+                  f"{[v[0] for v in anchor_record['sizes']]} px, coverage (best anchor "
+                  f"IoU >= 0.5) {anchor_record['coverage']:.1%} (default sizes "
+                  f"{anchor_record['default_coverage']:.1%})", flush=True)
+    return kw, anchor_record
+
+
+def initial_model(cfg: TrainConfig, ckpt: dict | None, train_ds, announce: bool):
+    """``(model, anchor record or None)``: the resumed run's model, the fine-tuning model,
+    or a fresh one. Seeds torch's global RNG with ``cfg.seed`` (the only place); the model
+    is built from a fork of it, so training draws from the seed itself."""
+    import torch
+
+    from ..checkpoint import model_from_checkpoint
+    from ..data.camera import CameraStats
+    from ..model import build_model
+
+    kw, anchor_record = None, None
+    if ckpt is None and not cfg.init_checkpoint:
+        kw, anchor_record = fresh_model_kwargs(cfg, train_ds, announce)
+    torch.manual_seed(cfg.seed)
+    with torch.random.fork_rng(devices=[]):
+        if ckpt is not None:
+            model = model_from_checkpoint(ckpt)
+        elif cfg.init_checkpoint:  # fine-tuning: that model as it is, a fresh optimiser
+            model = fine_tuning_model(cfg)
+        else:
+            model = build_model(cfg.model, camera_stats=CameraStats.fit(train_ds.camera_vectors()),
+                                backbone_weights=cfg.backbone_weights, **kw)
+    return model, anchor_record
+
+
+def write_run_folder(out: Path, cfg: TrainConfig, model, mix, anchor_record: dict | None) -> None:
+    """``config.yaml``, ``camera_stats.json``, ``data_mix.json`` and ``anchors.json``."""
+    import yaml
+
+    from rawsight_format.jsonio import write_report_json
+
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "config.yaml", yaml.safe_dump(
+        {"train": cfg.to_dict(), "model": dict(model.config)}, sort_keys=False,
+        default_flow_style=None))
+    write_report_json(out / "camera_stats.json", model.camera_stats.to_dict()
+                      if model.camera_stats is not None else None)
+    write_report_json(out / "data_mix.json", mix)
+    if anchor_record is not None:
+        write_report_json(out / "anchors.json", anchor_record)
+
+
+def standard_hooks(cfg: TrainConfig, ctx: DistContext, val_ds, hooks: Hooks | None
+                   ) -> list[HookBase]:
+    """The hooks of a ``detector train`` run, in their order (see :mod:`.hooks`)."""
+    out = Path(cfg.out)
+    chain: list[HookBase] = [CameraBranchStats(), NonFiniteLossGuard(out / "last.pt")]
+    if val_ds is not None:
+        chain.append(Validation(val_ds))
+    chain += [EpochTimer(), BestCheckpoint(out / "best.pt", has_val=val_ds is not None),
+              Checkpoint(out / "last.pt"), Logging(out, progress=cfg.progress and ctx.is_main)]
+    if hooks is not None:
+        chain.append(Callbacks(hooks))
+    return chain
+
+
+def build_trainer(cfg: TrainConfig, model, hooks: list[HookBase], *, ctx, device, train_ds,
+                  weights, steps_per_epoch: int) -> DetectorTrainer:
+    """The model on ``device``, SGD over its parameter groups, the lr schedule, the trainer."""
+    import torch
+
+    prepare_model(model, device, cfg.amp)
+    optimizer = torch.optim.SGD(param_groups(model, cfg), lr=cfg.lr, momentum=cfg.momentum,
+                                weight_decay=cfg.weight_decay)
+    scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, schedule_of(cfg, steps_per_epoch))
+    return DetectorTrainer(cfg, model, optimizer, scheduler, hooks, ctx=ctx, device=device,
+                           train_ds=train_ds, weights=weights, steps_per_epoch=steps_per_epoch)
 
 
 def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = None,
@@ -336,268 +398,31 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
     Raises :class:`NonFiniteLossError` (keeping ``last.pt`` of the last good epoch) when a
     loss is not finite, :class:`InputError` for bad settings or data.
     """
-    import torch
-
-    from rawsight_format.jsonio import write_report_json
-
-    from ..checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint
-    from ..data.camera import CameraStats
-    from ..data.dataset import collate
     from ..device import resolve_device
-    from ..model import build_model
-    from .evaluate import evaluate_detections
 
-    hooks = hooks or Hooks()
     ctx = context_from_env()
-    if ctx.enabled and not cfg.per_image_sampling:  # ranks must sample as one process would
-        cfg = dataclasses.replace(cfg, per_image_sampling=True)
-    out = Path(cfg.out)
-    last_path, best_path = out / "last.pt", out / "best.pt"
-    ckpt = None
-    if last_path.exists():
-        if not resume:
-            raise InputError(f"{out} already holds a run ({last_path.name}); pass --resume to "
-                             "continue it or choose another --out")
-        ckpt = load_checkpoint(last_path)
-        if "optimizer" not in ckpt or "rng" not in ckpt or not ckpt.get("train_config"):
-            raise InputError(f"{last_path}: has no optimiser/RNG state; cannot resume from it")
-        cfg = _check_resume(ckpt["train_config"], cfg, given)
-
-    # -- data ----------------------------------------------------------------------------
-    representation = cfg.representation or ("rgb" if cfg.model == "rgb" else "mosaic")
-    if datasets is not None:
-        train_ds, weights, mix, val_ds = datasets
-    else:
-        from ..data.augment import default_train_transforms
-        from ..data.spec import build_dataset
-
-        transforms = default_train_transforms() if cfg.augment == "flip" else None
-        train_ds, weights, mix = build_dataset(cfg.data, representation, transforms=transforms,
-                                               fill_policy=cfg.fill_policy, seed=cfg.seed)
-        val_ds = None
-        if cfg.val:
-            val_ds, _, _ = build_dataset(cfg.val, representation, fill_policy=cfg.fill_policy)
-    if len(train_ds) == 0:
-        raise InputError("the training data selects no items")
-    if getattr(train_ds, "representation", representation) != representation:
-        raise InputError(f"training data is {train_ds.representation!r}, the model wants "
-                         f"{representation!r}")
-    if cfg.samples_per_epoch is not None and (weights is None or int(cfg.samples_per_epoch) < 1):
-        raise InputError("samples_per_epoch needs a weighted mix of datasets and a positive count")
-    draws = int(cfg.samples_per_epoch or len(train_ds))
-    steps_per_epoch = math.ceil(draws / cfg.batch)
+    cfg, ckpt = open_run(cfg, resume, given, ctx)
+    train_ds, weights, mix, val_ds = load_data(cfg, datasets)
+    steps_per_epoch = math.ceil(int(cfg.samples_per_epoch or len(train_ds)) / cfg.batch)
     cfg = cfg.resolved(steps_per_epoch)
-    device = resolve_device(cfg.device)
-    import torch.distributed as dist
-
-    owns_group = ctx.enabled and not dist.is_initialized()  # else an experiment holds it
-    device = init_distributed(ctx, device, cfg.batch)
-
-    # -- model, optimiser, schedule ------------------------------------------------------
-    torch.manual_seed(cfg.seed)
-    anchor_record = None
-    if ckpt is not None:
-        stats = CameraStats.from_dict(ckpt["camera_stats"]) if ckpt.get("camera_stats") else None
-        from ..checkpoint import model_from_checkpoint
-
-        model = model_from_checkpoint(ckpt)
-    elif cfg.init_checkpoint:  # fine-tuning: that model as it is, a fresh optimiser
-        model = _init_model(cfg)
-    else:
-        stats = CameraStats.fit(train_ds.camera_vectors())
-        kw = _model_kwargs(cfg)
-        if cfg.model != "rgb" and cfg.fit_image_stats and "image_mean" not in kw:
-            kw["image_mean"], kw["image_std"] = fit_image_stats(
-                train_ds, transform=kw.get("input_transform", "linear"))
-        if kw.get("anchor_sizes") is None:
-            anchor_record = fit_anchors(cfg, train_ds, kw)
-            kw["anchor_sizes"] = anchor_record["sizes"]
-            if cfg.progress and ctx.is_main:
-                print(f"anchors fitted to {anchor_record['boxes']} training boxes: sizes "
-                      f"{[v[0] for v in anchor_record['sizes']]} px, coverage (best anchor "
-                      f"IoU >= 0.5) {anchor_record['coverage']:.1%} (default sizes "
-                      f"{anchor_record['default_coverage']:.1%})", flush=True)
-        torch.manual_seed(cfg.seed)
-        model = build_model(cfg.model, camera_stats=stats,
-                            backbone_weights=cfg.backbone_weights, **kw)
-    prepare_model(model, device, cfg.amp)
-    params = [p for p in model.parameters() if p.requires_grad]
-    optimizer = torch.optim.SGD(param_groups(model, cfg), lr=cfg.lr, momentum=cfg.momentum,
-                                weight_decay=cfg.weight_decay)
-    sched_kw = dict(steps_per_epoch=steps_per_epoch, epochs=cfg.epochs, schedule=cfg.schedule,
-                    lr_steps=cfg.lr_steps, lr_gamma=cfg.lr_gamma, warmup_iters=cfg.warmup_iters,
-                    warmup_factor=cfg.warmup_factor)
-    scheduler = torch.optim.lr_scheduler.LambdaLR(
-        optimizer, lambda it: lr_factor(it, **sched_kw))
-    stepper = Stepper(wrap_model(model, ctx, device), optimizer, scheduler, params,
-                      device=device, amp=cfg.amp, grad_clip=cfg.grad_clip)
-    history: list[dict] = []
-    best: dict | None = None
-    start_epoch, iteration = 0, 0
-    if ckpt is not None:
-        optimizer.load_state_dict(ckpt["optimizer"])
-        scheduler.load_state_dict(ckpt["scheduler"])
-        restore_rng(ckpt["rng"])
-        stepper.load_state_dict(ckpt)
-        history, best = list(ckpt.get("history") or []), ckpt.get("best")
-        start_epoch, iteration = int(ckpt["epoch"]), int(ckpt["iteration"])
-    else:
-        torch.manual_seed(cfg.seed)
-
-    # -- run folder (rank 0 writes every file) --------------------------------------------
-    train_cfg = cfg.to_dict()
-    writer = None
-    if ctx.is_main:
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(out / "config.yaml", _dump_yaml({"train": train_cfg,
-                                                           "model": dict(model.config)}))
-        write_report_json(out / "camera_stats.json", model.camera_stats.to_dict()
-                          if model.camera_stats is not None else None)
-        write_report_json(out / "data_mix.json", mix)
-        if anchor_record is not None:
-            write_report_json(out / "anchors.json", anchor_record)
-        writer = _tensorboard(out / "tb", purge_step=iteration)
-    progress = cfg.progress and ctx.is_main
-    if progress and cfg.amp and device.type == "cpu" and cpu_has_native_bf16() is False:
-        print("note: --amp on a CPU without native bfloat16 (AVX512-BF16 or AMX) is emulated "
-              "and much slower than float32 here", flush=True)
-    last_good = start_epoch if ckpt is not None else None
-
-    from tqdm import tqdm
-
-    try:
-        for epoch in range(start_epoch, cfg.epochs):
-            t0 = time.time()
-            if hasattr(train_ds, "set_epoch"):
-                train_ds.set_epoch(epoch)
-            order = epoch_order(draws if weights is not None else len(train_ds), epoch,
-                                cfg.seed, weights)
-            plan = plan_epoch(order, cfg.batch, ctx)
-            loader = torch.utils.data.DataLoader(
-                train_ds, batch_sampler=[s["indices"] for s in plan], num_workers=cfg.workers,
-                collate_fn=collate,
-                generator=torch.Generator().manual_seed(int(cfg.seed) * 7919 + epoch))
-            model.train()
-            sums = {k: 0.0 for k in LOSS_KEYS}
-            sums["loss"] = 0.0
-            steps = 0
-            bar = tqdm(loader, desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=not progress,
-                       leave=False, dynamic_ncols=True)
-            for step, (images, targets, cameras) in enumerate(bar):
-                images = [im.to(device) for im in images]
-                if cfg.train_difficult:
-                    targets = [as_ordinary_boxes(t) for t in targets]
-                targets = [{k: v.to(device) for k, v in t.items()} for t in targets]
-                if cfg.per_image_sampling:
-                    targets = [with_sampling_seed(t, cfg.seed, epoch, pos)
-                               for t, pos in zip(targets, plan[step]["positions"])]
-                losses = stepper.forward(images, cameras.to(device), targets)
-                loss = sum(losses.values())
-                values = {k: float(v.detach()) for k, v in losses.items()}
-                values["loss"] = float(loss.detach())
-                values = reduce_mean(values, plan[step]["weight"], ctx)
-                loss_value = values.pop("loss")
-                if not math.isfinite(loss_value):
-                    bad = ", ".join(f"{k}={v:g}" for k, v in values.items())
-                    ids = [int(t["image_id"]) for t in targets]
-                    kept = (f"the last good checkpoint is {last_path} (after epoch {last_good})"
-                            if last_good is not None else "no checkpoint was written yet")
-                    raise NonFiniteLossError(
-                        f"training stopped: non-finite loss ({bad}) at epoch {epoch + 1}, "
-                        f"step {step + 1} (image_ids {ids}); {kept}; try a lower --lr or "
-                        "check those images")
-                stepper.backward(loss * plan[step]["weight"] if ctx.enabled else loss)
-                branch = camera_branch_stats(model, cameras.to(device))
-                stepper.step()
-                iteration += 1
-                steps += 1
-                for k in LOSS_KEYS:
-                    sums[k] += values.get(k, 0.0)
-                for k, v in branch.items():
-                    sums[k] = sums.get(k, 0.0) + v
-                sums["loss"] += loss_value
-                if writer is not None:
-                    writer.add_scalar("train/loss", loss_value, iteration)
-                    for k, v in values.items():
-                        writer.add_scalar(f"train/{k}", v, iteration)
-                    writer.add_scalar("train/lr", optimizer.param_groups[0]["lr"], iteration)
-                    for k, v in branch.items():
-                        writer.add_scalar(f"camera/{k}", v, iteration)
-                bar.set_postfix(loss=f"{loss_value:.3f}",
-                                lr=f"{optimizer.param_groups[0]['lr']:.2e}")
-                hooks.on_step(epoch, step, values)
-            record: dict[str, Any] = {"epoch": epoch + 1, "iterations": iteration,
-                                      "lr": optimizer.param_groups[0]["lr"]}
-            record.update({k: sums[k] / max(1, steps) for k in ("loss", *LOSS_KEYS)})
-            record.update({k: sums[k] / max(1, steps) for k in CAMERA_KEYS_LOGGED if k in sums})
-            if val_ds is not None and ((epoch + 1) % cfg.val_every == 0
-                                       or epoch + 1 == cfg.epochs):
-                t_val = time.time()
-                found = gathered_inference(model, val_ds, ctx, device=device,
-                                           batch_size=cfg.batch, workers=cfg.workers)
-                if found is not None:  # rank 0
-                    gts, dets, cams = found
-                    m = evaluate_detections(gts, dets, cameras=cams)
-                    for k in METRIC_KEYS:
-                        record[f"val_{k}"] = m["overall"][k]
-                    record["val_seconds"] = round(time.time() - t_val, 3)
-                record = broadcast(record, ctx)
-            record["seconds"] = round(time.time() - t0, 3)
-            history.append(record)
-            improved = _better(record, best, cfg.best_metric, val_ds is not None)
-            if improved:
-                best = dict(record)
-            ckpt_state = dict(train_config=train_cfg, history=history, best=best,
-                              epoch=epoch + 1, iteration=iteration)
-            if improved and ctx.is_main:
-                save_checkpoint(best_path, model, **ckpt_state)
-            if ctx.is_main:
-                save_checkpoint(last_path, model, optimizer=optimizer, scheduler=scheduler,
-                                rng=rng_state(), extra=stepper.state_dict(), **ckpt_state)
-                _write_csv(out / "metrics.csv", history)
-            barrier(ctx)
-            last_good = epoch + 1
-            if writer is not None:
-                for k, v in record.items():
-                    if k not in ("epoch", "iterations") and v is not None:
-                        writer.add_scalar(f"epoch/{k}", v, epoch + 1)
-                writer.flush()
-            if progress:
-                val = "".join(f" val {k} {record[f'val_{k}']:.3f}" for k in METRIC_KEYS
-                              if record.get(f"val_{k}") is not None)
-                tqdm.write(f"epoch {epoch + 1}/{cfg.epochs}: loss {record['loss']:.4f}{val} "
-                           f"({record['seconds']:.1f} s)")
-            if hooks.on_epoch_end(epoch, record):
-                break
-    finally:
-        if writer is not None:
-            writer.close()
-        if owns_group:
-            shutdown(ctx)
-    return TrainResult(out=out, epochs_done=len(history), iterations=iteration, history=history,
-                       best=best, last_checkpoint=last_path,
-                       best_checkpoint=best_path if best_path.exists() else None)
+    check_global_batch(ctx, cfg.batch)
+    chain = standard_hooks(cfg, ctx, val_ds, hooks)
+    with joined(ctx, resolve_device(cfg.device)) as device:
+        model, anchor_record = initial_model(cfg, ckpt, train_ds, cfg.progress and ctx.is_main)
+        trainer = build_trainer(cfg, model, chain, ctx=ctx, device=device, train_ds=train_ds,
+                                weights=weights, steps_per_epoch=steps_per_epoch)
+        start_epoch = trainer.resume(ckpt) if ckpt is not None else 0
+        if ctx.is_main:
+            write_run_folder(Path(cfg.out), cfg, model, mix, anchor_record)
+        trainer.train(start_epoch, cfg.epochs)
+    out = Path(cfg.out)
+    return TrainResult(out=out, epochs_done=len(trainer.history), iterations=trainer.iteration,
+                       history=trainer.history, best=trainer.best,
+                       last_checkpoint=out / "last.pt",
+                       best_checkpoint=out / "best.pt" if (out / "best.pt").exists() else None)
 
 
-def _better(record: dict, best: dict | None, metric: str, has_val: bool) -> bool:
-    if has_val:
-        v = record.get(f"val_{metric}")
-        if v is None:
-            return False
-        b = None if best is None else best.get(f"val_{metric}")
-        return b is None or v > b
-    return best is None or record["loss"] < best["loss"]
-
-
-def _tensorboard(log_dir: Path, purge_step: int):
-    try:
-        from torch.utils.tensorboard import SummaryWriter
-    except ImportError:  # tensorboard is a dependency; without it the run still trains
-        return None
-    return SummaryWriter(log_dir=str(log_dir), purge_step=purge_step or None)
-
-
-__all__ = ["TrainConfig", "TrainResult", "Hooks", "NonFiniteLossError", "train", "lr_factor",
-           "epoch_order", "fit_image_stats", "param_groups", "camera_branch_stats", "fit_anchors",
-           "as_ordinary_boxes"]
-
+__all__ = ["TrainConfig", "TrainResult", "Hooks", "HookBase", "DetectorTrainer",
+           "NonFiniteLossError", "train", "lr_factor", "epoch_order", "fit_image_stats",
+           "param_groups", "camera_branch_stats", "fit_anchors", "as_ordinary_boxes",
+           "LOSS_KEYS", "METRIC_KEYS", "CAMERA_KEYS_LOGGED", "RESUMABLE_OVERRIDES"]

@@ -33,6 +33,7 @@ from rawsight_format.atomic import atomic_write_text
 
 from ..engine.distributed import on_main
 from ..errors import InputError
+from ..model.kinds import DEFAULT_KIND, MODEL_KINDS, kinds_phrase
 from .presets import get_preset, kind_train_fields
 from .report import METRICS, fmt_mean_std, markdown_table, mean_std, plot_share_curve, write_csv
 from .runner import (
@@ -57,7 +58,7 @@ class MixConfig:
     real: str
     synth: list[str]
     test: list[str]
-    model: str = "raw-cam"
+    model: str = DEFAULT_KIND
     preset: str = "cpu-small"
     seeds: list[int] = field(default_factory=lambda: [0])
     shares: list[float] = field(default_factory=lambda: list(DEFAULT_SHARES))
@@ -107,8 +108,8 @@ def _check(cfg: MixConfig) -> None:
     check_specs([cfg.real], "--real", weights=False)
     check_specs(cfg.synth, "--synth", weights=False)
     check_specs(cfg.test, "--test")
-    if cfg.model not in ("rgb", "raw", "raw-cam"):
-        raise InputError(f"--model must be rgb, raw or raw-cam, got {cfg.model!r}")
+    if cfg.model not in MODEL_KINDS:
+        raise InputError(f"--model must be {kinds_phrase()}, got {cfg.model!r}")
     bad = [s for s in cfg.shares if not 0 <= s < 100]
     if bad or len(set(cfg.shares)) != len(cfg.shares):
         raise InputError(f"--shares must be distinct percentages in [0, 100), got {cfg.shares}")
@@ -131,7 +132,7 @@ def default_test(real: str) -> list[str]:
 
 
 def make_config(real: str, synth: Sequence[str], *, test: Sequence[str] | None = None,
-                model: str = "raw-cam", preset: str = "cpu-small", seeds: int = 1,
+                model: str = DEFAULT_KIND, preset: str = "cpu-small", seeds: int = 1,
                 shares: Sequence[float] = DEFAULT_SHARES, finetune: bool = True,
                 overrides: Mapping[str, Any] | None = None) -> MixConfig:
     """A checked :class:`MixConfig`. ``real`` without ``#SPLIT`` means its ``#train``."""

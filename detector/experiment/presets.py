@@ -41,6 +41,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from ..errors import InputError
+from ..model.kinds import kind_spec
 
 #: TrainConfig fields an experiment sets per run (never part of a recipe or of ``--set``).
 PER_RUN_FIELDS = ("data", "out", "model", "representation", "seed", "val", "resume")
@@ -137,11 +138,12 @@ def kind_train_fields(recipe: Mapping[str, Any], kind: str) -> dict[str, Any]:
     """
     fields = {k: copy.deepcopy(v) for k, v in recipe.items() if k not in RECIPE_EXTRA_KEYS}
     options = dict(fields.get("model_options") or {})
-    if kind == "rgb":
-        options.update(recipe.get("rgb_model_options") or {})
-        fields["representation"] = "rgb"
+    spec = kind_spec(kind)
+    if spec.raw_input:
+        fields["representation"] = recipe.get("raw_representation", spec.default_representation)
     else:
-        fields["representation"] = recipe.get("raw_representation", "mosaic")
+        options.update(recipe.get("rgb_model_options") or {})
+        fields["representation"] = spec.default_representation
     fields["model_options"] = options
     fields["model"] = kind
     return fields

@@ -25,6 +25,8 @@ from typing import Any, Mapping, Sequence
 
 from rawsight_format.atomic import atomic_path
 
+from ..model.kinds import KINDS
+
 METRICS = ("map_50", "map_75", "map")
 METRIC_TITLES = {"map_50": "mAP@0.5", "map_75": "mAP@0.75", "map": "mAP@[.5:.95]"}
 
@@ -127,7 +129,7 @@ def _wrap(text: str, width: int = 70) -> str:
     return "\n".join(textwrap.wrap(text, width)) or text
 
 
-KIND_COLOURS = {"rgb": "#4C72B0", "raw": "#DD8452", "raw-cam": "#55A868"}
+KIND_COLOURS = {name: spec.colour for name, spec in KINDS.items()}
 
 
 def colour_for(label: str, k: int) -> str:

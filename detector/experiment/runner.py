@@ -32,7 +32,9 @@ from typing import Any, Mapping, Sequence
 from rawsight_format.atomic import atomic_write_text
 from rawsight_format.version import rawsight_version
 
+from ..engine.config import parse_set
 from ..errors import InputError
+from ..model.kinds import kind_spec
 from .presets import PER_RUN_FIELDS, RECIPE_EXTRA_KEYS, RUNTIME_FIELDS, kind_train_fields
 
 EXPERIMENT_FILE = "experiment.yaml"
@@ -157,31 +159,8 @@ def _plain(obj: Any) -> Any:
 # --------------------------------------------------------------------------- --set overrides
 
 
-def parse_set(items: Sequence[str] | None) -> dict[str, Any]:
-    """``["lr=0.01", "model_options.box_head_width=512"]`` -> ``{key: value}`` (YAML values).
-
-    >>> parse_set(["lr=0.01", "gate=film", "attention=false"])
-    {'lr': 0.01, 'gate': 'film', 'attention': False}
-    """
-    import yaml
-
-    out: dict[str, Any] = {}
-    for item in items or ():
-        key, sep, text = str(item).partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise InputError(f"--set {item!r}: expected KEY=VALUE (e.g. lr=0.01 or "
-                             "model_options.box_head_width=512)")
-        try:
-            out[key] = yaml.safe_load(text) if text.strip() else None
-        except yaml.YAMLError:
-            raise InputError(f"--set {item!r}: the value is not a number, word or YAML list") \
-                from None
-    return out
-
-
 def recipe_keys() -> set[str]:
-    from ..engine.train import TrainConfig
+    from ..engine.config import TrainConfig
 
     names = {f.name for f in dataclasses.fields(TrainConfig)}
     return (names - set(PER_RUN_FIELDS) - set(RUNTIME_FIELDS) - {"init_checkpoint"}) \
@@ -211,7 +190,7 @@ def apply_overrides(recipe: Mapping[str, Any], overrides: Mapping[str, Any]) -> 
 
 def check_recipe(recipe: Mapping[str, Any], kinds: Sequence[str]) -> None:
     """Fail before any training when the recipe cannot build a run or a model of each kind."""
-    from ..engine.train import TrainConfig
+    from ..engine.config import TrainConfig
     from ..model import ModelConfig
 
     for kind in kinds:
@@ -220,8 +199,9 @@ def check_recipe(recipe: Mapping[str, Any], kinds: Sequence[str]) -> None:
             cfg = TrainConfig(data=["-"], out="-", **fields).resolved(steps_per_epoch=1)
         except TypeError as exc:
             raise InputError(f"recipe: {exc}") from None
-        if cfg.representation not in (("rgb",) if kind == "rgb" else ("mosaic", "packed")):
-            raise InputError(f"recipe: raw_representation must be mosaic or packed, got "
+        allowed = kind_spec(kind).representations
+        if cfg.representation not in allowed:
+            raise InputError(f"recipe: raw_representation must be {' or '.join(allowed)}, got "
                              f"{cfg.representation!r}")
         try:
             ModelConfig(kind=kind, backbone=cfg.backbone, representation=cfg.representation,

@@ -29,6 +29,7 @@ from rawsight_format.atomic import atomic_write_text
 
 from ..engine.distributed import on_main
 from ..errors import InputError
+from ..model.kinds import MODEL_KINDS
 from .report import (
     METRIC_TITLES,
     METRICS,
@@ -138,8 +139,8 @@ def discover_runs(dirs: Sequence[str | os.PathLike]) -> list[RunRef]:
             rid, k = f"{base}-{k}", k + 1
         used.add(rid)
         out.append(RunRef(**{**r.__dict__, "label": label, "id": rid}))
-    order = {"rgb": 0, "raw": 1, "raw-cam": 2}
-    return sorted(out, key=lambda r: (order.get(r.kind, 9), r.label, r.seed))
+    order = {kind: i for i, kind in enumerate(MODEL_KINDS)}
+    return sorted(out, key=lambda r: (order.get(r.kind, len(order)), r.label, r.seed))
 
 
 def read_sweep(d: str | os.PathLike) -> SweepRef:

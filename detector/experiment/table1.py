@@ -29,6 +29,7 @@ from rawsight_format.atomic import atomic_write_text
 
 from ..engine.distributed import on_main
 from ..errors import InputError
+from ..model.kinds import MODEL_KINDS, kind_spec
 from .presets import get_preset, kind_train_fields
 from .report import (
     METRIC_TITLES,
@@ -55,7 +56,7 @@ from .runner import (
     read_experiment,
 )
 
-KINDS = ("rgb", "raw", "raw-cam")
+KINDS = MODEL_KINDS
 CLASSES = ("car", "person", "bicycle")
 
 #: The paper's Table I (PASCAL RAW, 80/20 split, COCO-style mAP; /work/shared/PAPER.md).
@@ -67,8 +68,9 @@ PAPER_TABLE1: dict[str, dict[str, Any]] = {
     "raw-cam": {"input": "raw Bayer", "model": "+ camera parameters",
                 "map_50": 0.6213, "map_75": 0.5039, "map": 0.4104},
 }
-#: Paired differences the table reports (a - b, same seed).
-DIFFERENCES = (("raw", "rgb"), ("raw-cam", "raw"), ("raw-cam", "rgb"))
+#: Paired differences the table reports (a - b, same seed): each kind against each one listed
+#: before it, nearest first (raw - rgb, raw-cam - raw, raw-cam - rgb).
+DIFFERENCES = tuple((a, b) for i, a in enumerate(KINDS) for b in reversed(KINDS[:i]))
 
 
 @dataclass
@@ -249,7 +251,7 @@ def summarise(cfg: Table1Config, outcomes: Sequence[RunOutcome]) -> dict:
 
 
 def _input_label(cfg: Table1Config, kind: str) -> str:
-    if kind == "rgb":
+    if not kind_spec(kind).raw_input:
         return "RGB (sRGB renditions)"
     rep = cfg.recipe.get("raw_representation", "mosaic")
     return f"raw Bayer ({rep})"

@@ -34,14 +34,13 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, Mapping
+from typing import Any, Mapping
 
 from ..data.camera import CameraStats
 from .input_transform import INPUT_TRANSFORMS
+from .kinds import DEFAULT_KIND, KINDS, MODEL_KINDS, KindSpec, kind_spec
 
-ModelKind = Literal["rgb", "raw", "raw-cam"]
-MODEL_KINDS = ("rgb", "raw", "raw-cam")
-REPRESENTATIONS = {"rgb": ("rgb",), "raw": ("mosaic", "packed"), "raw-cam": ("mosaic", "packed")}
+REPRESENTATIONS = {name: spec.representations for name, spec in KINDS.items()}
 IN_CHANNELS = {"rgb": 3, "mosaic": 1, "packed": 4}
 BACKBONES = ("resnet50", "resnet18", "mobilenet_v3")
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
@@ -114,7 +113,8 @@ class ModelConfig:
         if self.input_transform not in INPUT_TRANSFORMS:
             raise ValueError(f"input_transform must be one of {INPUT_TRANSFORMS}, got "
                              f"{self.input_transform!r}")
-        if self.kind == "rgb" and self.input_transform != "linear":
+        spec = KINDS[self.kind]
+        if not spec.raw_input and self.input_transform != "linear":
             raise ValueError("input_transform applies to raw input; rgb renditions are "
                              "already gamma-encoded")
         if self.stem not in ("direct", "replicate"):
@@ -122,16 +122,16 @@ class ModelConfig:
         if self.stem == "replicate" and self.representation != "mosaic":
             raise ValueError("stem='replicate' copies a 1-channel mosaic to 3 channels; "
                              f"it does not apply to {self.representation!r} input")
-        if self.kind != "rgb" and (self.min_size is not None or self.max_size is not None):
+        if spec.raw_input and (self.min_size is not None or self.max_size is not None):
             raise ValueError("min_size/max_size resample the input; raw models never resample "
                              "(it mixes Bayer colours)")
         if (self.min_size is None) != (self.max_size is None):
             raise ValueError("give both min_size and max_size (or neither: no resizing)")
         n = self.in_channels
         if self.image_mean is None:
-            set_("image_mean", IMAGENET_MEAN if self.kind == "rgb" else (0.5,) * n)
+            set_("image_mean", (0.5,) * n if spec.raw_input else IMAGENET_MEAN)
         if self.image_std is None:
-            set_("image_std", IMAGENET_STD if self.kind == "rgb" else (0.5,) * n)
+            set_("image_std", (0.5,) * n if spec.raw_input else IMAGENET_STD)
         set_("image_mean", tuple(float(v) for v in self.image_mean))
         set_("image_std", tuple(float(v) for v in self.image_std))
         if len(self.image_mean) != n or len(self.image_std) != n or min(self.image_std) <= 0:
@@ -166,14 +166,14 @@ class ModelConfig:
         return cls(**{k: v for k, v in d.items() if k in names})
 
 
-def build_model(kind: ModelKind, *, backbone: str = "resnet50", num_classes: int = 4,
+def build_model(kind: str, *, backbone: str = "resnet50", num_classes: int = 4,
                 representation: str | None = None, camera_stats: CameraStats | None = None,
                 gate: str = "multiply", attention: bool = True,
                 backbone_weights: str | Path | None = None, **knobs: Any):
     """Build a :class:`~.detector.Detector` of the given kind.
 
     Args:
-        kind: ``rgb`` | ``raw`` | ``raw-cam``.
+        kind: one of :data:`.kinds.KINDS` (``rgb`` | ``raw`` | ``raw-cam``).
         backbone: ``resnet50`` (the paper's) | ``resnet18`` | ``mobilenet_v3``.
         num_classes: including background (4: background, car, person, bicycle).
         representation: ``rgb`` for rgb; ``mosaic`` (default) or ``packed`` for raw kinds.
@@ -209,14 +209,14 @@ def build_from_config(cfg: ModelConfig, *, camera_stats: CameraStats | None = No
     from .faster_rcnn import ConditionedFasterRCNN
     from .ignore_regions import make_ignore_aware
 
-    raw = cfg.kind != "rgb"
+    spec = KINDS[cfg.kind]
     trainable = cfg.trainable_layers
     if trainable is None and cfg.pretrained_backbone:
         trainable = 3
     stem_channels = 3 if cfg.stem == "replicate" else cfg.in_channels
     inner = build_fpn_backbone(cfg.backbone, in_channels=stem_channels, norm=cfg.norm,
                                trainable_layers=trainable, weights_path=backbone_weights,
-                               train_stem=raw, fpn_channels=cfg.fpn_channels)
+                               train_stem=spec.raw_input, fpn_channels=cfg.fpn_channels)
     levels = FPN_LEVELS[cfg.backbone]
     anchor_sizes = cfg.anchor_sizes or default_anchor_sizes(cfg.backbone)
     if len(anchor_sizes) != levels:
@@ -247,7 +247,7 @@ def build_from_config(cfg: ModelConfig, *, camera_stats: CameraStats | None = No
     if cfg.min_size is None:
         frcnn.transform = no_resize_transform(cfg.image_mean, cfg.image_std, cfg.size_divisible)
     stats = camera_stats
-    if cfg.kind == "raw-cam":
+    if spec.camera:
         stats = camera_stats or CameraStats.identity()
         backbone.encoder = CameraEncoder(backbone.out_channels, hidden=cfg.encoder_hidden,
                                          attention=cfg.attention, gate=cfg.gate,
@@ -255,4 +255,5 @@ def build_from_config(cfg: ModelConfig, *, camera_stats: CameraStats | None = No
     return Detector(frcnn, config=cfg.to_dict(), camera_stats=stats)
 
 
-__all__ = ["ModelConfig", "build_model", "build_from_config", "MODEL_KINDS", "BACKBONES"]
+__all__ = ["ModelConfig", "build_model", "build_from_config", "MODEL_KINDS", "BACKBONES", "KINDS",
+           "KindSpec", "kind_spec", "DEFAULT_KIND"]
