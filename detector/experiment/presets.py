@@ -1,6 +1,6 @@
 """Training recipes shared by the experiments: ``smoke``, ``cpu-small`` and ``paper``.
 
-A recipe is the part of a :class:`detector.engine.train.TrainConfig` that an experiment
+A recipe is the part of a :class:`detector.engine.config.TrainConfig` that an experiment
 holds fixed across its runs (epochs, batch, lr, schedule, backbone, model knobs, ...) plus:
 
 - ``raw_representation``: what ``raw`` and ``raw-cam`` read (``mosaic``: the paper's
