@@ -146,37 +146,6 @@ def room_violations(graph) -> list[str]:
     return out
 
 
-def import_cycles(graph) -> list[list[str]]:
-    """The strongly connected components of more than one module (Tarjan), each sorted."""
-    index, low, stack, on, out = {}, {}, [], set(), []
-
-    def visit(v):
-        index[v] = low[v] = len(index)
-        stack.append(v)
-        on.add(v)
-        for _, w in graph.get(v, ()):
-            if w not in index:
-                visit(w)
-                low[v] = min(low[v], low[w])
-            elif w in on:
-                low[v] = min(low[v], index[w])
-        if low[v] == index[v]:
-            comp = []
-            while True:
-                w = stack.pop()
-                on.discard(w)
-                comp.append(w)
-                if w == v:
-                    break
-            if len(comp) > 1:
-                out.append(sorted(comp))
-
-    for v in sorted(graph):
-        if v not in index:
-            visit(v)
-    return out
-
-
 def test_synth_rooms_import_only_the_rooms_below_them():
     graph = module_graph(("synth",))
     assert room_violations(graph) == []
@@ -195,22 +164,6 @@ def test_the_room_rule_can_fail():
         "synth.render.labels:3 (synth.render) imports synth.sensor (synth.sensor)",
         "synth.scene.sampler:2 (synth.scene) imports synth.dataset.item (synth.dataset)",
         "synth.sensor.exposure:1 (synth.sensor) imports synth.scene.data (synth.scene)"]
-
-
-@pytest.mark.parametrize("package", ["synth", "rawsight_format"])
-def test_no_import_circles(package):
-    graph = module_graph((package,))
-    assert import_cycles(graph) == []
-
-
-def test_the_circle_check_sees_a_circle_and_from_package_import_module():
-    graph = module_graph(("synth",))
-    # ``from .. import units`` in synth.sensor.profiles is an edge to synth.units
-    assert "synth.units" in {n for _, n in graph["synth.sensor.profiles"]}
-    # the circle this layout ended: captures <-> the per-item pipeline
-    graph["synth.dataset.item"] = [*graph["synth.dataset.item"], (1, "synth.dataset.captures")]
-    assert ["synth.dataset.captures", "synth.dataset.item"] in [
-        c for c in import_cycles(graph) if len(c) == 2]
 
 
 def test_the_scanner_sees_every_kind_of_import():

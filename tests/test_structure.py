@@ -103,9 +103,7 @@ def find_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 @pytest.mark.parametrize("package", [
     "rawsight_format",
     "detector",
-    pytest.param("synth", marks=pytest.mark.xfail(
-        strict=True, reason="synth/captures.py <-> synth/generate.py: removed by the synth "
-                            "half of issue 20 (another branch); drop this mark when it merges")),
+    "synth",
 ])
 def test_no_import_cycles(package):
     assert find_cycles(import_graph(package)) == []
