@@ -56,6 +56,12 @@ EXACT_PHOTOSITES_MAX = 16
 SMOOTH_NOISE_DN = 0.5
 #: Below this mean (electrons per photosite) the Poisson shot noise is summed exactly.
 POISSON_MIXTURE_MAX_E = 12.0
+#: Within this many standard deviations of 0 or white, a site's mean of photosites is drawn
+#: from a censored normal (the exact two moments, an atom at the clip), not a clipped Gaussian.
+CENSORED_BAND_SD = 5.0
+#: The moment path needs a full well to read white for sure: its DN this many noise standard
+#: deviations above the ADC's clip (else every photosite is simulated).
+WELL_MARGIN_SD = 8.0
 #: PASCAL RAW's 10x down-sampling: R, G, B photosites per output site (see PAPER.md).
 PASCALRAW_PHOTOSITES = (25, 50, 25)
 MODELS = ("area", "single")
@@ -177,6 +183,15 @@ class Digitiser:
         """Gaussian noise before the ADC (DN)."""
         return math.hypot(self.gain_dn_per_e * self.read_noise_pre_e, self.read_noise_post_dn)
 
+    @property
+    def well_reads_white(self) -> bool:
+        """Whether a full well digitises to white for sure (the ADC clips before the well).
+
+        Then the well never shapes a digitised value and the moments ignore it.
+        """
+        well_dn = self.black_dn + self.gain_dn_per_e * self.full_well_e
+        return well_dn >= self.high_dn - 0.5 + WELL_MARGIN_SD * self.noise_dn
+
     def digitise(self, electrons: np.ndarray, offset_e: np.ndarray, rng: np.random.Generator
                  ) -> np.ndarray:
         """Electrons (after the well) + offsets -> DN of each photosite (float, integer-valued)."""
@@ -212,7 +227,10 @@ def _clipped_moments(m: np.ndarray, s: float, high: float) -> tuple[np.ndarray, 
 
 def photosite_moments(mu_e: np.ndarray, offset_e: np.ndarray, d: Digitiser
                       ) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and variance (DN, DN^2) of one digitised photosite of mean ``mu_e`` electrons."""
+    """Mean and variance (DN, DN^2) of one digitised photosite of mean ``mu_e`` electrons.
+
+    Above ``POISSON_MIXTURE_MAX_E`` electrons it needs ``d.well_reads_white``.
+    """
     from scipy.special import gammaln
 
     k = d.gain_dn_per_e
@@ -220,10 +238,12 @@ def photosite_moments(mu_e: np.ndarray, offset_e: np.ndarray, d: Digitiser
     high = float(d.high_dn)
     mu_e = np.asarray(mu_e, dtype=np.float64)
     base = d.black_dn + k * offset_e
-    # Gaussian shot noise above POISSON_MIXTURE_MAX_E electrons; the well caps the mean (the
-    # profiles' wells hold more than the white level at every ISO, so the ADC clips first).
-    m = base + k * np.minimum(mu_e, d.full_well_e)
-    s = np.sqrt(k * k * np.minimum(mu_e, d.full_well_e) + s_dn * s_dn)
+    # Gaussian shot noise above POISSON_MIXTURE_MAX_E electrons. Where the well reads white
+    # (d.well_reads_white) every photosite that fills it is clipped by the ADC anyway, so the
+    # well does not enter: capping the mean at the well would leave a Gaussian's lower half of
+    # unclipped photosites on sites far beyond saturation.
+    m = base + k * mu_e
+    s = np.sqrt(k * k * mu_e + s_dn * s_dn)
     e1, e2 = _clipped_moments(m, s, high)
     small = mu_e < POISSON_MIXTURE_MAX_E
     if small.any():
@@ -249,22 +269,89 @@ def mean_of_photosites(mu_e: np.ndarray, offset_e: np.ndarray, n: int, d: Digiti
     """
     mu_e = np.asarray(mu_e, dtype=np.float64)
     offset_e = np.broadcast_to(np.asarray(offset_e, dtype=np.float64), mu_e.shape)
-    if n <= EXACT_PHOTOSITES_MAX or d.noise_dn < SMOOTH_NOISE_DN:
+    if n <= EXACT_PHOTOSITES_MAX or d.noise_dn < SMOOTH_NOISE_DN or not d.well_reads_white:
         total = np.zeros(mu_e.shape)
         for _ in range(n):  # one photosite at a time: memory of one plane
             e = np.minimum(rng.poisson(mu_e).astype(np.float64), d.full_well_e)
             total += d.digitise(e, offset_e, rng)
         return total / n
     mean_q, var_q = photosite_moments(mu_e, offset_e, d)
-    # The linear sum of n photosites, sampled exactly, standardised.
+    # The linear sum of n photosites, sampled exactly, standardised: it gives the shape only
+    # (the well and the clips are in mean_q, var_q), so it is not capped at the well.
     mu_sum = mu_e * n
-    electrons = np.minimum(rng.poisson(mu_sum).astype(np.float64), d.full_well_e * n)
+    electrons = rng.poisson(mu_sum).astype(np.float64)
     lin_var_dn = d.gain_dn_per_e ** 2 * mu_sum + n * d.noise_dn ** 2
     lin = (electrons - mu_sum) * d.gain_dn_per_e
     lin += rng.standard_normal(mu_e.shape) * (math.sqrt(n) * d.noise_dn)
     z = lin / np.sqrt(lin_var_dn)
-    out = mean_q + z * np.sqrt(var_q / n)
-    return np.clip(out, 0.0, float(d.high_dn))
+    return site_values(mean_q, var_q / n, z, float(d.high_dn))
+
+
+def site_values(mean_dn: np.ndarray, var_dn2: np.ndarray, z: np.ndarray, high_dn: float
+                ) -> np.ndarray:
+    """Values in ``[0, high_dn]`` of mean ``mean_dn`` and variance ``var_dn2``, monotone in ``z``.
+
+    ``z``: standard scores (one per site). Away from the clips, ``mean + z sd``. Within
+    ``CENSORED_BAND_SD`` standard deviations of 0 or ``high_dn`` a Gaussian clipped after
+    the fact would lose mean and variance (the photosites are clipped before they are
+    averaged): there the distance to the clip is a censored normal ``max(0, b (t + z))`` with
+    ``t``, ``b`` solved for the exact mean and variance; its atom at the clip stands for
+    the sites whose photosites all clipped.
+
+    >>> v = site_values(np.array([4024.999]), np.array([2.6e-4 / 50]), np.array([1.0]), 4025.0)
+    >>> float(v[0])
+    4025.0
+    """
+    mean_dn, var_dn2, z = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64)
+                                                for a in (mean_dn, var_dn2, z)))
+    sd = np.sqrt(var_dn2)
+    out = mean_dn + z * sd
+    gap_top = high_dn - mean_dn
+    near_top = gap_top < CENSORED_BAND_SD * sd
+    near_bottom = (mean_dn < CENSORED_BAND_SD * sd) & ~near_top
+    if near_top.any():
+        out[near_top] = high_dn - censored_normal(gap_top[near_top], var_dn2[near_top],
+                                                  -z[near_top])
+    if near_bottom.any():
+        out[near_bottom] = censored_normal(mean_dn[near_bottom], var_dn2[near_bottom],
+                                           z[near_bottom])
+    return np.clip(out, 0.0, high_dn)
+
+
+def _censored_normal_scaled(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``log(Var / E^2)`` and ``E`` of ``max(0, t + Z)``, ``Z ~ N(0, 1)`` (stable to t = -36)."""
+    from scipy.special import erfcx
+
+    phi = np.exp(-0.5 * t * t) / math.sqrt(2.0 * math.pi)
+    mills = math.sqrt(math.pi / 2.0) * erfcx(-t / math.sqrt(2.0))  # Phi(t) / phi(t)
+    first = 1.0 + t * mills                   # E / phi
+    second = (t * t + 1.0) * mills + t        # E[.^2] / phi
+    return np.log(second / (first * first * phi) - 1.0), first * phi
+
+
+def censored_normal(mean: np.ndarray, var: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``max(0, b (t + z))`` with ``t``, ``b`` such that its mean and variance are the given ones.
+
+    For ``z ~ N(0, 1)``; any mean > 0 and variance > 0 has one (bisection on ``t``, on which
+    ``Var / E^2`` falls monotonically). A mean <= 0 or a variance of 0 gives 0.
+    """
+    ok = (mean > 0) & (var > 0)
+    out = np.zeros(mean.shape)
+    if not ok.any():
+        return out
+    target = np.log(var[ok] / mean[ok] ** 2)
+    lo = np.full(target.shape, -36.0)
+    hi = np.full(target.shape, CENSORED_BAND_SD + 1.0)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        above = _censored_normal_scaled(mid)[0] > target
+        lo = np.where(above, mid, lo)
+        hi = np.where(above, hi, mid)
+    t = 0.5 * (lo + hi)
+    with np.errstate(over="ignore", invalid="ignore"):
+        b = mean[ok] / _censored_normal_scaled(t)[1]
+        out[ok] = np.where(t + z[ok] > 0, b * (t + z[ok]), 0.0)
+    return out
 
 
 def row_noise_variance_e2(row_noise_e: float, rows: int) -> tuple[float, float, float]:

@@ -49,20 +49,40 @@ def test_issue_case_mean_is_unbiased(d3200):
     assert len(np.unique(out)) > 50  # not re-quantised to two values
 
 
-@pytest.mark.parametrize("black,mu", [(0, 0.0), (0, 5.0), (0, 50.0), (0, 23205.6), (0, 23440.0),
-                                      (0, 24000.0)])
-def test_moments_match_a_per_photosite_simulation(d3200, black, mu):
-    """Clipping at 0 (black 0) and at white: the mean of n digitised photosites."""
+def variance_se(x):
+    """Monte Carlo standard error of the sample variance of ``x`` (from its 4th moment)."""
+    dev2 = (x - x.mean()) ** 2
+    return float(np.sqrt(max((dev2 ** 2).mean() - dev2.mean() ** 2, 0.0) / x.size))
+
+
+@pytest.mark.parametrize("black,mu,sites", [
+    (0, 0.0, 20000), (0, 5.0, 20000), (0, 50.0, 20000), (0, 23205.6, 20000), (0, 23440.0, 20000),
+    (0, 23800.0, 20000), (0, 24000.0, 200000), (0, 24300.0, 20000), (0, 30000.0, 20000)])
+def test_moments_match_a_per_photosite_simulation(d3200, black, mu, sites):
+    """Clipping at 0 (black 0) and at white: the mean of n digitised photosites.
+
+    Mean and variance agree within 4 Monte Carlo standard errors (the variance's from the
+    samples' 4th moment: near white the distribution is an atom plus a tail, so 200000 sites
+    there, where the old 3x variance error is 9 SE; 1e-6 DN floors the mean where no simulated
+    photosite escapes the clip). The well holds
+    24000 e- and white is 23442 e- at ISO 100: beyond the well every photosite reads white.
+    """
     _, digitiser = d3200
     d = digitiser(black)
     rng = np.random.default_rng(1)
-    est = mean_of_photosites(np.full(20000, mu), np.zeros(20000), 50, d, rng)
-    ref = exact_mean(mu, 50, d, rng, 20000)
+    est = mean_of_photosites(np.full(sites, mu), np.zeros(sites), 50, d, rng)
+    ref = exact_mean(mu, 50, d, rng, sites)
     se = np.sqrt((est.var() + ref.var()) / est.size)  # Monte Carlo error of the two means
-    assert est.mean() == pytest.approx(ref.mean(), abs=0.01 + 4 * se)
-    assert est.var() == pytest.approx(ref.var(), rel=0.08, abs=2e-3)
+    assert est.mean() == pytest.approx(ref.mean(), abs=1e-6 + 4 * se)
+    se_var = np.hypot(variance_se(est), variance_se(ref))
+    assert abs(est.var() - ref.var()) <= 4 * se_var
+    assert se_var <= 0.1 * ref.var() or ref.var() == 0  # the check has teeth
     m, _ = photosite_moments(np.array([mu]), np.zeros(1), d)
-    assert m[0] == pytest.approx(ref.mean(), abs=0.01 + 4 * se)
+    assert m[0] == pytest.approx(ref.mean(), abs=1e-6 + 4 * se)
+    # Sites whose photosites all clipped read exactly white, about as often as simulated (the
+    # censored normal's atom is not P(all clipped) exactly: 0.643 against 0.619 at 23800 e-).
+    at_white = (est == d.high_dn).mean(), (ref == d.high_dn).mean()
+    assert at_white[0] == pytest.approx(at_white[1], abs=0.03 + 4 * np.sqrt(at_white[1] / est.size))
 
 
 def test_binned_frame_is_stored_scaled_and_rawpy_reads_every_level(tmp_path):
