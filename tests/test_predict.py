@@ -80,7 +80,17 @@ def test_predict_on_a_canonical_dataset_and_packed_boxes(checkpoints, tmp_path):
     assert record["representation"] == "packed"
     assert record["image_size"] == [64, 96]  # mosaic pixels, though the model saw 32 x 48
     boxes = np.array([d["box"] for d in record["detections"]]).reshape(-1, 4)
-    assert boxes[:, 2].max() <= 96 and boxes[:, 3].max() <= 64
+    # the model's boxes on the packed 32 x 48 input, in mosaic pixels (x 2)
+    from detector.checkpoint import load_checkpoint, model_from_checkpoint
+    from detector.engine.predict import dataset_items
+
+    model = model_from_checkpoint(load_checkpoint(checkpoints["raw"]), device="cpu")
+    item = next(i for i in dataset_items(f"{root}#test", "packed") if i.name == "000003")
+    assert tuple(item.image.shape[-2:]) == (32, 48)
+    with torch.no_grad():
+        expected = model.detect([item.image], None)[0]["boxes"].numpy() * 2
+    assert len(boxes) == len(expected) > 0
+    np.testing.assert_allclose(boxes, expected, atol=0.006)  # the JSON rounds to 0.01
     assert (out / "000003.png").read_bytes().startswith(PNG_MAGIC)
     summary = json.loads((out / "predictions.json").read_text())
     assert len(summary["written"]) == 1 and summary["failed"] == {}
