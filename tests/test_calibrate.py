@@ -96,9 +96,38 @@ def test_profile_values_carry_files_and_residual(truth_run):
 def test_calibrated_profile_drives_generate(truth_run):
     from synth.generate import build_job
 
+    import json
+
+    import yaml
+    from test_generate import StandInRenderer
+
+    from synth.generate import generate_dataset
+
     d, _, _ = truth_run
+    data = yaml.safe_load((d / "calibrated.yaml").read_text())
+    gain_base = data["conversion_gain_dn_per_e_at_base_iso"]["value"]
+    read = data["read_noise_e"]["value"]
     job = build_job(sensor=str(d / "calibrated.yaml"), width=64, height=48, spp=1)
-    assert job.profile.name == "calibrated"
+    p = job.profile
+    assert p.name == "calibrated"
+    assert p.gain_dn_per_e_at_base_iso == gain_base
+    assert (p.read_noise_pre_e, p.read_noise_post_e_at_base_iso) == (
+        read["pre_amplifier"], read["post_amplifier_at_base_iso"])
+    assert gain_base != load_profile("nikon-d3200").gain_dn_per_e_at_base_iso  # it is the fit's
+    generate_dataset(job, d / "gen", 1, renderer=StandInRenderer(), progress=False)
+    meta = json.loads((d / "gen" / "meta" / "000000.json").read_text())
+    iso, t_s = meta["camera"]["iso"], meta["camera"]["exposure_time_s"]
+    k = gain_base * iso / data["iso"]["value"]["base"]  # DN/e- at the capture's ISO
+    var_e2 = (read["pre_amplifier"] ** 2 + (read["post_amplifier_at_base_iso"] * gain_base / k) ** 2
+              + data["dark_current_e_per_s"]["value"] * t_s)
+    span = data["white_level_dn"]["value"] - data["black_level_dn"]["value"]
+    scale = meta["raw_storage"]["dn_scale"]
+    expected = []
+    for n in meta["sensor"]["photosites_averaged"]:  # R, G, B; no row noise in this profile
+        expected += [k / (n * span), (k * k * var_e2 + 1 / 12) / (n * span * span)
+                     + (1 / (12 * scale * scale * span * span) if scale > 1 else 0.0)]
+    assert data["row_noise_e"]["value"] == 0
+    assert read_noise_profile(d / "gen" / "raw" / "000000.dng") == pytest.approx(expected, rel=1e-6)
 
 
 def test_without_base_copied_values_become_assumptions(tmp_path):
@@ -196,3 +225,6 @@ def test_fit_is_clipping_aware_near_white():
     curve = fit_noise_curve(points, quadratic=False)
     assert curve.S == pytest.approx(s_true, rel=0.1)
     assert curve.O == pytest.approx(o_true, rel=0.3)
+    # a plain line through the same points (variance = S x + O, least squares) does not
+    s_line, o_line = np.polyfit(points.x, points.variance, 1)
+    assert s_line != pytest.approx(s_true, rel=0.1) and o_line != pytest.approx(o_true, rel=0.3)
