@@ -53,7 +53,7 @@ def assert_rggb_constant(m: np.ndarray) -> None:
     (10, (46, 66), (2, 4, 4, 2)),
 ])
 def test_vectorised_equals_loop(pattern, factor, shape, crop):
-    rng = np.random.default_rng(hash((pattern, factor)) % 2 ** 32)
+    rng = np.random.default_rng([PATTERNS.index(pattern), factor])  # fixed per case
     m = rng.integers(0, 4096, shape).astype(np.uint16)
     fast = downsample_bayer(m, pattern, factor, crop)
     slow = downsample_bayer_loop(m, pattern, factor, crop)
@@ -142,21 +142,26 @@ def test_pack_unpack_numpy_and_torch():
 
 @pytest.mark.parametrize("as_torch", [False, True])
 def test_flip_keeps_red_at_origin(as_torch):
-    m = constant_mosaic("RGGB", (8, 12), np.float32)
-    x = torch.from_numpy(m) if as_torch else m
-    for f in (flip_horizontal, flip_vertical):
-        out = f(x)
+    """Each flip mirrors every colour plane (as flipping the packed planes) on a mosaic whose
+    sites all differ: site (0, 0) stays red and every value lands where its plane's flip says."""
+    m = np.arange(2 * 8 * 12, dtype=np.float32).reshape(2, 8, 12)  # a batch of two, all distinct
+    for f, axis in ((flip_horizontal, -1), (flip_vertical, -2)):
+        out = f(torch.from_numpy(m) if as_torch else m)
         out = out.numpy() if as_torch else out
-        assert_rggb_constant(out)
-        assert not np.array_equal(np.fliplr(m)[0::2, 0::2], m[0::2, 0::2])  # a plain flip would not
-    # content moves by whole cells: site (r, c) -> (r, W - 2 - c) for even c
-    m2 = np.zeros((8, 12), np.float32)
-    m2[2, 4] = 1.0  # a red site
-    m2[3, 5] = 2.0  # the blue of the same cell
-    out = flip_horizontal(torch.from_numpy(m2) if as_torch else m2)
-    out = out.numpy() if as_torch else out
-    assert out[2, 12 - 2 - 4] == 1.0 and out[3, 12 - 2 - 4 + 1] == 2.0 and out.sum() == 3.0
-    assert np.array_equal(flip_horizontal(flip_horizontal(m2)), m2)
+        expected = np.empty_like(m)
+        for dy in (0, 1):
+            for dx in (0, 1):
+                expected[..., dy::2, dx::2] = np.flip(m[..., dy::2, dx::2], axis=axis)
+        assert out.shape == m.shape and np.array_equal(out, expected), f.__name__
+        assert not np.array_equal(out, m)
+        assert np.array_equal(f(out), m)  # its own inverse
+    # by hand: the red site (2, 4) and the blue of its cell (3, 5), 8 x 12
+    h = flip_horizontal(m[0])
+    assert h[2, 12 - 2 - 4] == m[0, 2, 4] and h[3, 12 - 2 - 4 + 1] == m[0, 3, 5]
+    v = flip_vertical(m[0])
+    assert v[8 - 2 - 2, 4] == m[0, 2, 4] and v[8 - 2 - 2 + 1, 5] == m[0, 3, 5]
+    # a plain numpy flip would not keep the phase: its (0, 0) is a green site
+    assert np.fliplr(m[0])[0, 0] == m[0, 0, 11]
 
 
 def test_crop_mosaic_even_only():

@@ -26,7 +26,7 @@ import numpy as np
 import torch
 
 from ..errors import InputError
-from .bayer import crop_mosaic, flip_horizontal, flip_vertical
+from .bayer import crop_mosaic, flip_horizontal
 
 PER_BOX_KEYS = ("boxes", "labels", "area", "iscrowd")
 
@@ -40,13 +40,6 @@ def hflip_boxes(boxes: torch.Tensor, width: float) -> torch.Tensor:
     out = boxes.clone()
     out[:, 0] = width - boxes[:, 2]
     out[:, 2] = width - boxes[:, 0]
-    return out
-
-
-def vflip_boxes(boxes: torch.Tensor, height: float) -> torch.Tensor:
-    out = boxes.clone()
-    out[:, 1] = height - boxes[:, 3]
-    out[:, 3] = height - boxes[:, 1]
     return out
 
 
@@ -92,16 +85,6 @@ def hflip(image: torch.Tensor, target: dict, representation: str) -> tuple[torch
     image = flip_horizontal(image) if representation == "mosaic" else image.flip(-1)
     target = dict(target)
     target["boxes"] = hflip_boxes(target["boxes"], W)
-    return image, target
-
-
-def vflip(image: torch.Tensor, target: dict, representation: str) -> tuple[torch.Tensor, dict]:
-    """Phase-preserving vertical flip (whole cells for ``mosaic``)."""
-    _check_rep(representation)
-    H = image.shape[-2]
-    image = flip_vertical(image) if representation == "mosaic" else image.flip(-2)
-    target = dict(target)
-    target["boxes"] = vflip_boxes(target["boxes"], H)
     return image, target
 
 
