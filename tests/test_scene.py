@@ -69,7 +69,7 @@ def test_bad_value_names_key_value_and_range(tmp_path, section, key, value, frag
     msg = str(err.value)
     assert str(path) in msg and fragment in msg
     assert f"{section}.{key}" in msg
-    assert "allowed" in msg or "allowed keys" in msg
+    assert "allowed" in msg
 
 
 def test_unknown_key_is_rejected_and_foreign_sections_pass_through():
@@ -177,9 +177,12 @@ def test_night_scenes_have_lamps_and_headlights():
 
 def test_with_camera_and_camera_validation(scenes):
     s = scenes[0]
-    t = s.with_camera(f_number=11.0, exposure_time_s=0.002)
-    assert t.camera.f_number == 11.0 and t.camera.exposure_time_s == 0.002
-    assert t.objects is s.objects and s.camera.f_number != 11.0 or s.camera.f_number == 11.0
+    old = (s.camera.f_number, s.camera.exposure_time_s)
+    new = (old[0] * 2, old[1] / 2)
+    t = s.with_camera(f_number=new[0], exposure_time_s=new[1])
+    assert (t.camera.f_number, t.camera.exposure_time_s) == new
+    assert (s.camera.f_number, s.camera.exposure_time_s) == old  # a copy: s is unchanged
+    assert t.objects is s.objects and t.camera.focal_length_mm == s.camera.focal_length_mm
     with pytest.raises(InputError, match="f_number"):
         s.with_camera(f_number=0.0)
     with pytest.raises(InputError, match="unknown camera field"):
