@@ -100,8 +100,11 @@ def test_sunny_16_puts_a_grey_card_at_the_meter_target(name):
     p = model.profile
     frac = site_mean(frame, 1) / (p.white_level_dn - p.black_level_dn)
     assert 0.10 <= frac <= 0.25, frac
-    # and sunny 16 is what the ISO 2720 meter equation says for that light
-    assert exposure_value(16, 1 / 100) == pytest.approx(ev100_from_luminance(3200.0))
+    # and sunny 16 is within a stop of what the ISO 2720 meter equation says for this card
+    # (K = 12.5: EV 15.48 for its 5730 cd/m^2; sunny 16 at ISO 100 is EV 14.64)
+    card_cd_m2 = float(units.luminance_cd_m2(card).mean())
+    assert card_cd_m2 == pytest.approx(GREY * SUN_LUX / math.pi, rel=1e-6)
+    assert abs(exposure_value(16, 1 / 100) - ev100_from_luminance(card_cd_m2)) <= 1.0
 
 
 def test_doubling_exposure_time_doubles_the_signal_below_saturation():
@@ -175,10 +178,19 @@ def test_full_well_and_white_level_clip():
     f = model.expose(uniform(1e6, (8, 8)), CameraSettings(100, 1 / 10, 4, 35),
                      np.random.default_rng(0))
     assert (f.mosaic == 4025).all()
+    # The AR0132's full well reads 168 + 0.1603 * 24500 = 4095.35 DN, just above its white
+    # (4095): a saturating frame reaches the clip, and read noise after the well (0.93 DN)
+    # leaves some sites at 4094 and below, as often as the Gaussian says.
     p = load_profile("onsemi-ar0132at")
     m = SensorModel(p)
-    f = m.expose(uniform(1e7, (8, 8)), CameraSettings(100, 0.02, 2, 6), np.random.default_rng(0))
-    assert f.mosaic.max() <= p.white_level_dn
+    f = m.expose(uniform(1e7), CameraSettings(100, 0.02, 2, 6), np.random.default_rng(0))
+    assert f.mosaic.max() == p.white_level_dn
+    well_dn = p.black_level_dn + m.gain_dn_per_e(100) * p.full_well_e
+    noise_dn = math.hypot(m.gain_dn_per_e(100) * p.read_noise_pre_e, m.read_noise_post_dn())
+    at_white = 0.5 * math.erfc(-(well_dn - (p.white_level_dn - 0.5)) / noise_dn / math.sqrt(2))
+    assert (f.mosaic == p.white_level_dn).mean() == pytest.approx(
+        at_white, abs=4 * math.sqrt(at_white * (1 - at_white) / f.mosaic.size))
+    assert f.mosaic.min() >= well_dn - 6 * noise_dn  # all saturated, none far below
 
 
 def test_cos4_falloff_darkens_the_corners():
