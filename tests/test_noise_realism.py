@@ -91,13 +91,14 @@ def test_shot_noise_slope_per_photosite(setup, iso):
 
 
 _O_XFAIL = {
-    200: "model O / darktable O = 0.42 (model read noise 2.9 e- vs darktable-implied 5.4 e-)",
-    6400: "model O / darktable O = 2.67 (model read noise 2.0 e- vs darktable-implied 1.5 e-)",
+    200: "model O / darktable O = 0.427 (model read noise 2.9 e- vs darktable-implied 5.4 e-)",
+    6400: "model O / darktable O = 2.702 (model read noise 2.0 e- vs darktable-implied 1.5 e-)",
 }
 
 
 @pytest.mark.parametrize("iso", [
-    pytest.param(i, marks=pytest.mark.xfail(reason=_O_XFAIL[i], strict=True)) if i in _O_XFAIL
+    pytest.param(i, marks=pytest.mark.xfail(reason=_O_XFAIL[i], strict=True, raises=AssertionError))
+    if i in _O_XFAIL
     else i for i in sorted(DARKTABLE_D3200)])
 def test_read_noise_offset_per_photosite(setup, iso):
     _, _, f = setup
