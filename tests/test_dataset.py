@@ -209,9 +209,11 @@ def test_camera_fill_policy(synth_ds, tmp_path):
 def test_camera_stats_from_dataset(synth_ds):
     train = RawDetectionDataset(synth_ds, split="train")
     stats = CameraStats.fit(train.camera_vectors())
-    z = stats.normalise(train.camera_vectors())
+    raw = train.camera_vectors()
+    z = stats.normalise(raw)
+    assert raw.shape[1] == 4 and (raw.std(axis=0) > 0).all()  # all four settings vary here
     np.testing.assert_allclose(z.mean(axis=0), 0, atol=1e-9)
-    assert np.allclose(z.std(axis=0)[0], 1)  # ISO varies; constant settings map to 0
+    np.testing.assert_allclose(z.std(axis=0), 1, rtol=1e-6)  # every column standardised
     assert CameraStats.from_dict(json.loads(json.dumps(stats.to_dict()))) == stats
 
 
