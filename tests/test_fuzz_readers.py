@@ -132,9 +132,16 @@ def test_prepare_reports_every_bad_variant_and_goes_on(variants, realraw, pascal
     assert counts["found"] == len(chosen) + 1
     assert counts["prepared"] + counts["skipped"] == counts["found"]
     assert rc == (2 if counts["skipped"] else 0)
+    # it goes on: every file not reported as skipped was prepared, some after a bad one
+    ids = json.loads((out / "manifest.json").read_text())["ids"]
+    skipped_stems = {Path(s["file"]).stem for s in report["skipped"]}
+    assert len(ids) == counts["prepared"] > 0
+    assert sorted(ids) == sorted(f"2014_{k:06d}" for k in range(len(chosen) + 1)
+                                 if f"2014_{k:06d}" not in skipped_stems)
+    first_bad = min(int(s.split("_")[1]) for s in skipped_stems)
+    assert max(int(i.split("_")[1]) for i in ids) > first_bad
     if suffix == ".rw2":
-        last = f"2014_{len(chosen):06d}"
-        assert last in json.loads((out / "manifest.json").read_text())["ids"]
+        assert f"2014_{len(chosen):06d}" in ids
     lines = assert_only_our_lines(err, "prepare")
     skipped = [ln for ln in lines if " skipped " in ln]
     assert len(skipped) == counts["skipped"]
