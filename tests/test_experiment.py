@@ -291,7 +291,15 @@ def test_stress_over_a_synth_sweep(table1_dir, sweep, tmp_path):
         assert close(num(row["map_mean"]), statistics.mean(v))
         assert close(num(row["map_std"]), statistics.stdev(v))
     assert is_png(out / "stress-iso.png")
-    assert "ISO" in (out / "stress.md").read_text() or "iso" in (out / "stress.md").read_text()
+    # the report's table: one line per ISO value with every kind's mAP mean ± std over seeds
+    md_lines = (out / "stress.md").read_text().splitlines()
+    assert any(ln.startswith("## iso (") for ln in md_lines)
+    for value in sweep_json["values"]:
+        line = next(ln for ln in md_lines if ln.startswith(f"| {float(value):g} |"))
+        assert line.count("±") == 2 * len(KINDS)
+        for kind in KINDS:
+            v = [num(r["map"]) for r in runs if r["kind"] == kind and float(r["value"]) == value]
+            assert f"{statistics.mean(v):.4f} ± {statistics.stdev(v):.4f}" in line, (kind, line)
     # a rerun keeps every evaluation
     times = {r["metrics_file"]: Path(r["metrics_file"]).stat().st_mtime_ns for r in runs}
     assert detector_cli("experiment", "stress", "--from", out, "--quiet") == 0
@@ -325,7 +333,26 @@ def test_stress_refuses_unfinished_runs_and_non_sweeps(table1_dir, sweep, tmp_pa
 # --------------------------------------------------------------------------- mix
 
 
-def test_mix_shares_and_finetuning(tmp_path, data):
+def test_mix_shares_and_finetuning(tmp_path, data, monkeypatch):
+    import torch
+
+    import detector.engine.train as train_module
+    from detector.checkpoint import load_checkpoint
+
+    # the weights each run starts training from, by run folder
+    first_weights, current = {}, {}
+    train, prepare_model = train_module.train, train_module.prepare_model
+
+    def recording_train(cfg, *args, **kwargs):
+        current["run"] = Path(cfg.out).name
+        return train(cfg, *args, **kwargs)
+
+    def recording_prepare_model(model, *args, **kwargs):
+        first_weights[current["run"]] = {k: v.detach().clone() for k, v in model.state_dict().items()}
+        return prepare_model(model, *args, **kwargs)
+
+    monkeypatch.setattr(train_module, "train", recording_train)
+    monkeypatch.setattr(train_module, "prepare_model", recording_prepare_model)
     real = make_canonical_dataset(tmp_path / "real", n=8, size=(48, 64), source="pascalraw",
                                   raw_format="npy", seed=11)
     out = tmp_path / "mix"
@@ -333,6 +360,14 @@ def test_mix_shares_and_finetuning(tmp_path, data):
                       f"synth:{data}#train", "--out", out, "--preset", "smoke", "--shares",
                       "0,50", "--quiet")
     assert rc == 0
+    # fine-tuning starts from the pre-trained model's final weights, exactly
+    pretrained = load_checkpoint(out / "runs" / "pretrain-seed0" / "last.pt")["state_dict"]
+    start = first_weights["finetune-seed0"]
+    assert set(start) == set(pretrained)
+    assert all(torch.equal(start[k], pretrained[k]) for k in pretrained)
+    # (the pre-training moved its own first weights: the equality is not a shared init)
+    assert not all(torch.equal(first_weights["pretrain-seed0"][k], pretrained[k])
+                   for k in pretrained)
     runs = {r["run"]: r for r in read_csv(out / "mix-runs.csv")}
     assert set(runs) == {"share-00-seed0", "share-50-seed0", "pretrain-seed0", "finetune-seed0"}
     for name, r in runs.items():

@@ -16,7 +16,6 @@ from synth.cli import main
 from synth.render import Renderer, read_exr, write_render
 from synth.scene import (
     CameraSpec,
-    Lighting,
     Material,
     Pose,
     Scene,
@@ -291,4 +290,9 @@ def test_render_rejects_impossible_settings(renderer):
         renderer.render(scene, width=0, height=32, spp=1, seed=0)
     with pytest.raises(InputError, match="seed"):
         renderer.render(scene, width=32, height=32, spp=1, seed=-1)
-    assert isinstance(Lighting, type)
+    with pytest.raises(InputError, match=r"height = 2 is not allowed; allowed: an integer in \[4, "):
+        renderer.render(scene, width=32, height=2, spp=1, seed=0)
+    with pytest.raises(InputError, match=r"spp = 0 is not allowed; allowed: an integer in \[1, "):
+        renderer.render(scene, width=32, height=32, spp=0, seed=0)
+    with pytest.raises(InputError, match="width = True is not allowed"):
+        renderer.render(scene, width=True, height=32, spp=1, seed=0)
