@@ -13,8 +13,10 @@ averages them, so in deep shadows (a black level of 0 clips negative read noise)
 white the mean of ``n`` photosites is not the rounded mean of their electrons.
 :func:`mean_of_photosites` reproduces the per-photosite chain:
 
-- ``n <= EXACT_PHOTOSITES_MAX`` (or noise before the ADC under ``SMOOTH_NOISE_DN``): every
-  photosite is simulated (Poisson, full well, read noise, gain, round, clip) and averaged;
+- ``n <= EXACT_PHOTOSITES_MAX`` (or noise before the ADC under ``SMOOTH_NOISE_DN``, or a
+  full well that does not read white for sure, ``Digitiser.well_reads_white``: the AR0132's
+  sits 0.35 DN above its white): every photosite is simulated (Poisson, full well, read
+  noise, gain, round, clip) and averaged;
 - otherwise, by moments. Per photosite, the value before the ADC is ``X = K e + noise``
   (``e`` Poisson, exactly as a Poisson-Gaussian mixture below ``POISSON_MIXTURE_MAX_E``
   electrons, as a Gaussian above). With at least 0.5 DN of Gaussian noise before the ADC,
@@ -25,8 +27,11 @@ white the mean of ``n`` photosites is not the rounded mean of their electrons.
   linear sum of its ``n`` photosites sampled exactly (``Poisson(n mu)`` electrons plus
   Gaussian read noise of variance ``n sigma^2``), standardised and rescaled to mean ``E[q]``
   and variance ``V[q] / n``: the first two moments are those of the per-photosite chain,
-  the shape that of the Poisson sum (tests: ``tests/test_photosites.py`` against a
-  per-photosite Monte Carlo).
+  the shape that of the Poisson sum. Within ``CENSORED_BAND_SD`` standard deviations of 0
+  or white the rescaled value is a censored normal instead (:func:`site_values`): the same
+  two moments, and an atom at the clip for the sites whose photosites all clipped (a
+  Gaussian clipped after averaging would lose both; beyond the well every site reads
+  white). Tests: ``tests/test_photosites.py`` against a per-photosite Monte Carlo.
 
 Row noise: the photosites of one output site lie in the ``rows`` photosite rows its
 footprint spans, so a site's row noise is the mean of those rows' values (variance

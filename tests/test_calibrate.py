@@ -94,14 +94,12 @@ def test_profile_values_carry_files_and_residual(truth_run):
 
 
 def test_calibrated_profile_drives_generate(truth_run):
-    from synth.generate import build_job
-
     import json
 
     import yaml
     from test_generate import StandInRenderer
 
-    from synth.generate import generate_dataset
+    from synth.generate import build_job, generate_dataset
 
     d, _, _ = truth_run
     data = yaml.safe_load((d / "calibrated.yaml").read_text())
