@@ -8,7 +8,7 @@ import os
 import numpy as np
 import pytest
 
-from synth import assets
+from synth.render import assets
 from synth.library.cache import library_dir, library_status
 from synth.library.manifest import load_manifest
 from synth.library.objects import library_materials
