@@ -94,8 +94,9 @@ def test_pattern_shifts_crop():
     assert rggb_crop("BGGR") == (7, 5, 17, 17)
     # no margin below: shift up instead
     assert rggb_crop("GBRG", (2, 0, 0, 0)) == (1, 1, 0, 0)
-    with pytest.raises(ValueError, match="no margin"):
-        rggb_crop("GRBG", (0, 0, 0, 0))
+    # no margin on either side: drop the first and the last column (row)
+    assert rggb_crop("GRBG", (0, 0, 0, 0)) == (0, 0, 1, 1)
+    assert rggb_crop("BGGR", (0, 0, 2, 0)) == (1, 1, 1, 1)
 
 
 @pytest.mark.parametrize("kwargs,match", [

@@ -49,7 +49,7 @@ def test_inspect_json_cli(realraw, capsys):
     data = json.loads(capsys.readouterr().out)
     keys = {"path", "make", "model", "iso", "exposure_time_s", "f_number", "focal_length_mm",
             "cfa_pattern", "black_level", "white_level", "width", "height", "decodable", "error",
-            "libraw_messages"}
+            "libraw_messages", "predict"}
     assert [set(d) for d in data] == [keys, keys]
     assert [d["iso"] for d in data] == [400, 80]
 

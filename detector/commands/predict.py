@@ -26,7 +26,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=(
             "Run a checkpoint on raw camera files (NEF, DNG, CR2, RW2, ...; down-sampled 10x "
             "like 'detector prepare', camera settings read from the file), canonical dataset "
-            "folders ([KIND:]PATH[#SPLIT]) or, for rgb models, RGB images. Writes NAME.png "
+            "folders ([KIND:]PATH[#SPLIT]) or, for rgb models, RGB images. A raw-cam model "
+            "needs all four settings: those a file lacks come from --camera or, with "
+            "--fill-policy median, from the checkpoint's training statistics, and each output "
+            "says per setting which it was. Writes NAME.png "
             "(boxes, class names and scores on a display rendition) and NAME.json per image, "
             "and predictions.json, to --out. An input the model cannot read (a raw file for an "
             "RGB model) is an error; the other inputs still run."),
@@ -42,6 +45,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--crop", type=_crop, default=None, metavar="T,B,L,R",
                    help="raw files: photosites dropped before down-sampling (default the "
                         "paper's 6,6,16,18 when it fits the sensor, else a centred crop)")
+    p.add_argument("--camera", default=None, metavar="KEY=VALUE,...",
+                   help="camera settings for inputs without them (or to replace theirs): any "
+                        "of iso, exposure_time_s, f_number, focal_length_mm, e.g. "
+                        "iso=800,exposure_time_s=1/60,f_number=2.8,focal_length_mm=35")
+    p.add_argument("--fill-policy", choices=("error", "median"), default="error",
+                   help="a setting neither the input nor --camera gives: error (default) or "
+                        "median (the checkpoint's training statistics)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_device_argument(p)
     p.set_defaults(func=run)
@@ -49,17 +59,20 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..checkpoint import load_checkpoint, model_from_checkpoint
+    from ..data.camera import parse_camera_option
     from ..device import resolve_device
     from ..engine.predict import predict_inputs
 
     if args.factor < 1 or (args.factor > 1 and args.factor % 2):
         raise InputError(f"--factor must be 1 or an even integer, got {args.factor}")
+    camera = parse_camera_option(args.camera)
     device = resolve_device(args.device)
     ckpt = load_checkpoint(args.checkpoint)
     model = model_from_checkpoint(ckpt, device=device)
     report = predict_inputs(model, args.inputs, args.out, factor=args.factor, crop=args.crop,
                             score_thresh=args.score_thresh, device=device,
-                            checkpoint=str(args.checkpoint), progress=not args.quiet)
+                            checkpoint=str(args.checkpoint), progress=not args.quiet,
+                            camera=camera, fill_policy=args.fill_policy)
     for w in report["written"]:
         print(f"{w['source']}: {w['detections']} detections -> {w['png']}")
     for msg in report["failed"].values():

@@ -44,10 +44,15 @@ def rggb_crop(pattern: str, crop: Sequence[int] = PAPER_CROP,
 
     ``crop`` is given as for an RGGB sensor (top, bottom, left, right; top and left even).
     For another pattern it is shifted by one row and/or one column (down/right when the
-    bottom/right margin allows it, else up/left), keeping the cropped size.
+    bottom/right margin allows it, else up/left), keeping the cropped size. A mosaic with
+    no margin on either side (``crop`` 0 there, e.g. a Raspberry Pi's 640 x 480 GBRG DNG)
+    loses its first and, to keep the size even, its last row (or column): the cropped size
+    shrinks by 2 on that axis.
 
     >>> rggb_crop("RGGB"), rggb_crop("GRBG"), rggb_crop("BGGR")
     ((6, 6, 16, 18), (6, 6, 17, 17), (7, 5, 17, 17))
+    >>> rggb_crop("GBRG", (0, 0, 0, 0)), rggb_crop("BGGR", (0, 0, 0, 0))
+    ((1, 1, 0, 0), (1, 1, 1, 1))
     """
     dr, dc = red_offset(pattern)
     top, bottom, left, right = check_crop(crop)
@@ -62,12 +67,52 @@ def rggb_crop(pattern: str, crop: Sequence[int] = PAPER_CROP,
             return a + 1, b - 1
         if a >= 1:
             return a - 1, b + 1
-        raise ValueError(f"a {pattern} mosaic needs its crop shifted by one {what} to start on "
-                         f"red, but crop {tuple(crop)} leaves no margin on either side")
+        return a + 1, b + 1  # no margin: drop the first and the last row / column
 
     top, bottom = shift(top, bottom, dr, "row")
     left, right = shift(left, right, dc, "column")
     return top, bottom, left, right
+
+
+def fit_crop(shape: tuple[int, int], factor: int, crop: Sequence[int] = PAPER_CROP,
+             pattern: str = "RGGB") -> tuple[int, int, int, int]:
+    """``crop`` (RGGB terms, as :func:`rggb_crop` takes it) when, on a ``pattern`` mosaic of
+    ``shape`` (H, W), it leaves sides that are multiples of ``2 * factor``; else a centred
+    crop (even top and left) that does, for cameras other than PASCAL RAW's.
+
+    Where ``pattern`` needs a one-row (column) shift and the sensor has no spare rows
+    (H a multiple of ``2 * factor``), one block of ``2 * factor`` rows is given up so the
+    shifted crop still fits.
+
+    >>> fit_crop((4012, 6034), 10, (6, 6, 16, 18))
+    (6, 6, 16, 18)
+    >>> fit_crop((2328, 3516), 10, (6, 6, 16, 18))
+    (4, 4, 8, 8)
+    >>> fit_crop((480, 640), 10, (6, 6, 16, 18), "GBRG")
+    (10, 10, 0, 0)
+    >>> rggb_crop("GBRG", (10, 10, 0, 0))
+    (11, 9, 0, 0)
+    """
+    h, w = shape
+    block = 2 * int(factor)
+    dr, dc = red_offset(pattern)
+
+    def fits(c: Sequence[int]) -> bool:
+        top, bottom, left, right = rggb_crop(pattern, c)
+        hc, wc = h - top - bottom, w - left - right
+        return hc >= block and wc >= block and hc % block == 0 and wc % block == 0
+
+    if fits(crop):
+        return tuple(int(v) for v in crop)  # type: ignore[return-value]
+
+    def centred(n: int, shifted: int) -> tuple[int, int]:
+        extra = n % block
+        if shifted and extra < 1:
+            extra += block
+        lo = (extra // 2) & ~1
+        return lo, extra - lo
+
+    return (*centred(h, dr), *centred(w, dc))
 
 
 def check_crop(crop: Sequence[int]) -> tuple[int, int, int, int]:

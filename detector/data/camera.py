@@ -45,7 +45,8 @@ def camera_vector(camera: Mapping[str, float | None], *, where: str = "",
                 v = fill[key]
             else:
                 raise InputError(f"{where or 'camera settings'}: {key} is {v!r}; need a positive "
-                                 "finite number (or choose a fill policy for missing values)")
+                                 "finite number (--fill-policy median fills a missing value; "
+                                 f"detector predict and evaluate also take --camera {key}=VALUE)")
         out[i] = parse_camera_value(v, key, where)
     return out
 
@@ -67,10 +68,13 @@ def log_camera(values: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class CameraStats:
-    """Mean and standard deviation of the log-space settings over a training split."""
+    """Mean and standard deviation of the log-space settings over a training split, and the
+    median of each physical setting (``None`` in checkpoints written before it was kept):
+    the values ``--fill-policy median`` fills a missing setting with."""
 
     mean: tuple[float, float, float, float]
     std: tuple[float, float, float, float]
+    median: tuple[float, float, float, float] | None = None
 
     @classmethod
     def fit(cls, vectors: Iterable[Sequence[float]], min_std: float = 1e-3) -> "CameraStats":
@@ -85,14 +89,37 @@ class CameraStats:
         mean = logs.mean(axis=0)
         std = logs.std(axis=0)
         std = np.where(std < min_std, 1.0, std)
-        return cls(tuple(float(v) for v in mean), tuple(float(v) for v in std))
+        median = np.median(arr, axis=0)
+        return cls(tuple(float(v) for v in mean), tuple(float(v) for v in std),
+                   tuple(float(v) for v in median))
 
     @classmethod
     def identity(cls) -> "CameraStats":
         return cls((0.0, 0.0, 0.0, 0.0), (1.0, 1.0, 1.0, 1.0))
 
     def to_dict(self) -> dict:
-        return {"keys": list(CAMERA_KEYS), "mean": list(self.mean), "std": list(self.std)}
+        out = {"keys": list(CAMERA_KEYS), "mean": list(self.mean), "std": list(self.std)}
+        if self.median is not None:
+            out["median"] = list(self.median)
+        return out
+
+    def fill_values(self) -> tuple[dict[str, float], str]:
+        """``({key: value}, what they are)``: the training medians, or for statistics saved
+        without them, the centre of the normalisation (``2 ** mean`` of the log settings, a
+        geometric mean, which the model sees as 0).
+
+        >>> CameraStats((8.0, -6.0, 2.0, 3.0), (1.0,) * 4, (200.0, 0.02, 4.0, 20.0)).fill_values()
+        ({'iso': 200.0, 'exposure_time_s': 0.02, 'f_number': 4.0, 'focal_length_mm': 20.0}, \
+'the training data median')
+        >>> CameraStats((8.0, -6.0, 2.0, 0.0), (1.0,) * 4).fill_values()[0]["iso"]
+        256.0
+        """
+        if self.median is not None:
+            return dict(zip(CAMERA_KEYS, self.median)), "the training data median"
+        centre = (2.0 ** self.mean[0], 2.0 ** self.mean[1], 2.0 ** self.mean[2],
+                  math.exp(self.mean[3]))
+        return dict(zip(CAMERA_KEYS, centre)), "the training data geometric mean (this " \
+            "checkpoint keeps no medians)"
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "CameraStats":
@@ -103,8 +130,90 @@ class CameraStats:
         if len(mean) != 4 or len(std) != 4 or not all(math.isfinite(v) for v in mean + std) \
                 or min(std) <= 0:
             raise InputError("camera statistics need 4 finite means and 4 positive stds")
-        return cls(mean, std)
+        median = None
+        if d.get("median") is not None:
+            try:
+                median = tuple(parse_camera_value(v, k, "camera statistics' median")
+                               for k, v in zip(CAMERA_KEYS, d["median"], strict=True))
+            except (TypeError, ValueError):
+                raise InputError("camera statistics' median needs 4 positive numbers") from None
+        return cls(mean, std, median)
 
     def normalise(self, values: np.ndarray) -> np.ndarray:
         """``... x 4`` physical settings -> standardised log features."""
         return (log_camera(values) - np.asarray(self.mean)) / np.asarray(self.std)
+
+
+#: Where a camera value used for a prediction came from.
+CAMERA_SOURCES = ("file", "--camera", "fill")
+
+
+def parse_camera_option(text: str | None, where: str = "--camera") -> dict[str, float]:
+    """``"iso=800,exposure_time_s=1/60"`` (any subset of :data:`CAMERA_KEYS`) -> values.
+
+    >>> parse_camera_option("iso=800,exposure_time_s=1/60")
+    {'iso': 800.0, 'exposure_time_s': 0.016666666666666666}
+    >>> parse_camera_option("aperture=2")
+    Traceback (most recent call last):
+    ...
+    rawsight_format.errors.InputError: --camera: unknown setting 'aperture'; the settings are iso, exposure_time_s, f_number, focal_length_mm
+    """
+    out: dict[str, float] = {}
+    for part in (text or "").split(","):
+        if not part.strip():
+            continue
+        key, sep, value = (s.strip() for s in part.partition("="))
+        if not sep:
+            raise InputError(f"{where}: {part.strip()!r} is not KEY=VALUE (e.g. iso=800)")
+        if key not in CAMERA_KEYS:
+            raise InputError(f"{where}: unknown setting {key!r}; the settings are "
+                             f"{', '.join(CAMERA_KEYS)}")
+        if key in out:
+            raise InputError(f"{where}: {key} is given twice")
+        out[key] = parse_camera_value(value, key, where)
+    return out
+
+
+def resolve_camera(file_camera: Mapping | None, given: Mapping[str, float] | None = None,
+                   fill: Mapping[str, float] | None = None, *, where: str = ""
+                   ) -> tuple[dict[str, float], dict[str, str]]:
+    """The four settings of one image and where each came from (:data:`CAMERA_SOURCES`).
+
+    ``given`` (``--camera``) wins over the file's value; ``fill`` (``--fill-policy
+    median``) only replaces a value the file lacks (missing, zero, non-finite). A value
+    that none of them gives is an :class:`InputError` naming ``where`` and the key.
+
+    >>> resolve_camera({"iso": 100, "exposure_time_s": None, "f_number": 0},
+    ...                {"f_number": 2.8}, {"exposure_time_s": 0.01, "focal_length_mm": 35.0})[1]
+    {'iso': 'file', 'exposure_time_s': 'fill', 'f_number': '--camera', 'focal_length_mm': 'fill'}
+    """
+    values: dict[str, float] = {}
+    sources: dict[str, str] = {}
+    file_camera = file_camera or {}
+    for key in CAMERA_KEYS:
+        v = file_camera.get(key)
+        if given and key in given:
+            values[key], sources[key] = parse_camera_value(given[key], key, "--camera"), "--camera"
+        elif is_camera_value(v):
+            values[key], sources[key] = parse_camera_value(v, key, where), "file"
+        elif fill and key in fill:
+            values[key], sources[key] = parse_camera_value(fill[key], key, "fill"), "fill"
+        else:
+            raise InputError(f"{where or 'camera settings'}: no {key} in the file ({v!r}); give "
+                             f"it with --camera {key}=VALUE or fill it from the checkpoint's "
+                             "training statistics with --fill-policy median")
+    return values, sources
+
+
+def count_sources(sources: Iterable[Mapping[str, str]]) -> dict[str, dict[str, int]]:
+    """Per key, how many images took their value from each source (for a dataset run).
+
+    >>> count_sources([{"iso": "file"}, {"iso": "fill"}, {"iso": "file"}])
+    {'iso': {'file': 2, 'fill': 1}}
+    """
+    out: dict[str, dict[str, int]] = {}
+    for record in sources:
+        for key, src in record.items():
+            per = out.setdefault(key, {})
+            per[src] = per.get(src, 0) + 1
+    return out

@@ -182,6 +182,8 @@ class RawDetectionDataset(Dataset):
             the selected items (or by ``camera_fill`` where given).
         camera_fill: explicit fill values per camera key (e.g. the training split's medians
             saved with a model), used with ``fill_policy="median"``.
+        camera_given: values that replace the files' for every item (``--camera``); where
+            each item's values came from is in :attr:`camera_sources`.
         clip: clip the normalised image to [0, 1].
         seed: base seed of the per-item augmentation generators.
         skip_bad_items: leave out the items whose meta file is unreadable or invalid, and
@@ -192,7 +194,8 @@ class RawDetectionDataset(Dataset):
     def __init__(self, root: str | os.PathLike, representation: Representation = "mosaic",
                  split: str | None = None, ids: Sequence[str] | None = None,
                  transforms: Callable | None = None, fill_policy: FillPolicy = "error", *,
-                 camera_fill: Mapping[str, float] | None = None, clip: bool = True,
+                 camera_fill: Mapping[str, float] | None = None,
+                 camera_given: Mapping[str, float] | None = None, clip: bool = True,
                  seed: int = 0, skip_bad_items: bool = False) -> None:
         if representation not in REPRESENTATIONS:
             raise InputError(f"unknown representation {representation!r}; choose one of "
@@ -236,7 +239,10 @@ class RawDetectionDataset(Dataset):
             raise InputError(f"{where}: ids are listed more than once")
         self.problems: list[str] = []
         self.ids, self._metas = self._read_metas(chosen, skip_bad_items)
+        self.camera_given = dict(camera_given or {})
         self._cameras, self.camera_fill = self._camera_table(camera_fill)
+        #: per item, ``{key: "file" | "--camera" | "fill"}``
+        self.camera_sources = [self._camera_source(m) for m in self._metas]
 
     # -- meta ----------------------------------------------------------------------------
     def _read_metas(self, chosen: Sequence[str], skip_bad: bool) -> tuple[list[str], list[dict]]:
@@ -272,6 +278,8 @@ class RawDetectionDataset(Dataset):
         if self.fill_policy == "median":
             fill = {}
             for k, key in enumerate(CAMERA_KEYS):
+                if key in self.camera_given:
+                    continue
                 if camera_fill is not None and key in camera_fill:
                     v = camera_fill[key]
                     if not is_camera_value(v):
@@ -286,9 +294,15 @@ class RawDetectionDataset(Dataset):
                         raise InputError(f"{self.root}: no item has a valid {key}; the median "
                                          "fill policy has nothing to fill with")
                     fill[key] = float(np.median(good))
-        table = np.stack([camera_vector(m["camera"], where=str(m["_path"]), fill=fill)
+        table = np.stack([camera_vector({**m["camera"], **self.camera_given},
+                                        where=str(m["_path"]), fill=fill)
                           for m in self._metas]) if self._metas else np.zeros((0, 4))
         return table, fill
+
+    def _camera_source(self, meta: Mapping) -> dict[str, str]:
+        return {key: "--camera" if key in self.camera_given
+                else "file" if is_camera_value(meta["camera"].get(key)) else "fill"
+                for key in CAMERA_KEYS}
 
     # -- public API ----------------------------------------------------------------------
     def __len__(self) -> int:
@@ -429,6 +443,11 @@ class MixedDataset(ConcatDataset):
 
     def camera_vectors(self) -> np.ndarray:
         return np.concatenate([d.camera_vectors() for d in self.datasets], axis=0)
+
+    @property
+    def camera_sources(self) -> list[dict[str, str]]:
+        """Per item, where each camera value came from (``file``, ``--camera``, ``fill``)."""
+        return [src for d in self.datasets for src in d.camera_sources]
 
     def meta(self, i: int) -> dict:
         d, j = self.locate(i)

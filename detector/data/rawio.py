@@ -24,7 +24,7 @@ from rawsight_format.rawmeta import (
 )
 
 from ..errors import InputError
-from .bayer import PAPER_CROP, PATTERNS, downsample_bayer, rggb_crop
+from .bayer import PAPER_CROP, PATTERNS, downsample_bayer, fit_crop, rggb_crop
 
 T = TypeVar("T")
 
@@ -85,7 +85,7 @@ class _Decoded:
 
 
 def _decode(path: str, raw, factor: int | None = None,
-            crop: Sequence[int] = PAPER_CROP) -> _Decoded:
+            crop: Sequence[int] = PAPER_CROP, fit_to_sensor: bool = False) -> _Decoded:
     """The visible mosaic of an opened file as float32 (down-sampled with ``factor``).
 
     Raises :class:`RawFileError` for a file that is not a usable Bayer raw; LibRaw's own
@@ -117,6 +117,8 @@ def _decode(path: str, raw, factor: int | None = None,
     if factor is None:
         return _Decoded(img.astype(np.float32), pattern, site_black, white, shape, meta)
     try:
+        if fit_to_sensor:
+            crop = fit_crop(shape, factor, crop, pattern)
         eff_crop = rggb_crop(pattern, crop)
         out = downsample_bayer(img, pattern, factor, crop)
     except ValueError as exc:
@@ -149,7 +151,8 @@ def read_raw_mosaic(path: str | os.PathLike) -> RawImage:
 
 
 def downsample_raw_file(path: str | os.PathLike, factor: int = 10,
-                        crop: Sequence[int] = PAPER_CROP) -> RawImage:
+                        crop: Sequence[int] = PAPER_CROP, *,
+                        fit_to_sensor: bool = False) -> RawImage:
     """The paper's Bayer-preserving down-sampling of a raw file: an RGGB mosaic above black.
 
     Reads the file's CFA pattern and shifts ``crop`` (given in RGGB terms, rows dropped at
@@ -157,14 +160,17 @@ def downsample_raw_file(path: str | os.PathLike, factor: int = 10,
     starts on red (:func:`detector.data.bayer.rggb_crop`); then
     :func:`detector.data.bayer.downsample_bayer`. Black levels are subtracted per colour
     after averaging (exact: every output site averages one colour, G sites equal numbers of
-    both greens). A PASCAL RAW NEF (4012 x 6034) becomes 400 x 600.
+    both greens). A PASCAL RAW NEF (4012 x 6034) becomes 400 x 600. A mosaic with no
+    margin that needs the shift loses its first and last row / column
+    (:func:`~detector.data.bayer.rggb_crop`). ``fit_to_sensor``: replace a ``crop`` that
+    does not fit the file by a centred one that does (:func:`~detector.data.bayer.fit_crop`).
 
     Returns a :class:`RawImage` with ``cfa_pattern == "RGGB"``, ``factor`` and the
     effective ``crop``. Raises :class:`InputError` naming the file for an undecodable file
     or a crop/factor that does not fit it.
     """
     path = os.fspath(path)
-    dec, messages = _libraw(path, lambda raw: _decode(path, raw, factor, crop))
+    dec, messages = _libraw(path, lambda raw: _decode(path, raw, factor, crop, fit_to_sensor))
     pattern, site_black, white, out = dec.pattern, dec.site_black, dec.white, dec.mosaic
     # Black of each output colour: sites of the source pattern with that colour.
     by_colour: dict[str, list[float]] = {"R": [], "G": [], "B": []}

@@ -87,13 +87,15 @@ def parse_data_spec(text: str) -> DataSpec:
 
 def build_dataset(specs: Sequence[str | DataSpec], representation: str = "mosaic", *,
                   transforms: Callable | None = None, fill_policy: str = "error",
-                  camera_fill: dict | None = None, seed: int = 0
+                  camera_fill: dict | None = None, camera_given: dict | None = None,
+                  seed: int = 0
                   ) -> tuple[Any, "Any | None", dict]:
     """Datasets of ``specs`` as one ``ConcatDataset``-like dataset, for one representation.
 
     Returns ``(dataset, weights, mix)``: ``weights`` a float64 tensor ``[len(dataset)]``
     for ``torch.utils.data.WeightedRandomSampler`` (``None`` for a single spec), ``mix``
     a JSON-able record (specs, sources, counts, probabilities) to save with the run.
+    ``camera_fill`` / ``camera_given``: as :class:`~detector.data.dataset.RawDetectionDataset`.
     """
     import torch
 
@@ -108,7 +110,8 @@ def build_dataset(specs: Sequence[str | DataSpec], representation: str = "mosaic
     for k, spec in enumerate(parsed):
         ds = RawDetectionDataset(spec.path, representation=representation, split=spec.split,
                                  transforms=transforms, fill_policy=fill_policy,
-                                 camera_fill=camera_fill, seed=seed + 1000 * k)
+                                 camera_fill=camera_fill, camera_given=camera_given,
+                                 seed=seed + 1000 * k)
         if spec.kind is not None and ds.source != spec.kind:
             raise InputError(f"{spec.path / 'manifest.json'}: source is {ds.source!r}, but the "
                              f"spec {str(spec)!r} says {spec.kind!r}")

@@ -16,6 +16,11 @@ Outputs (``K`` = detections kept, dynamic, at most ``box_detections_per_img``):
     ``boxes`` ``K x 4`` float32 ``x1, y1, x2, y2`` in the input image's pixels,
     ``labels`` ``K`` int64 (1 car, 2 person, 3 bicycle), ``scores`` ``K`` float32.
 
+Camera settings a file lacks (``raw-cam``): the export keeps the training statistics'
+fill values in the ONNX file's metadata (``rawsight.camera_fill``), and
+:func:`onnx_cameras` builds the ``cameras`` input as ``detector predict`` does
+(``--camera`` values, the file's, then the fill), with each value's source.
+
 One image per call (torchvision's detection export handles the image list of a fixed
 length); the exporter is torch's TorchScript-based one (``dynamo=False``), the path
 torchvision's detection models are tested with.
@@ -35,6 +40,7 @@ from torch import Tensor, nn
 from ..errors import InputError
 
 OUTPUT_NAMES = ("boxes", "labels", "scores")
+CAMERA_FILL_KEY = "rawsight.camera_fill"  #: ONNX metadata: JSON {"values", "from"}
 DEFAULT_OPSET = 17
 
 
@@ -97,7 +103,60 @@ def export_onnx(model, path: str | os.PathLike, *, height: int = 400, width: int
         torch.onnx.export(wrapper, args, str(tmp), dynamo=False, opset_version=opset,
                           input_names=names, output_names=list(OUTPUT_NAMES),
                           dynamic_axes=dynamic)
+        if model.uses_camera and model.camera_stats is not None:
+            add_camera_fill_metadata(tmp, model.camera_stats)
     return {"path": str(path), "inputs": names, "outputs": list(OUTPUT_NAMES), "opset": opset}
+
+
+def add_camera_fill_metadata(path: str | os.PathLike, stats) -> None:
+    """Store ``stats.fill_values()`` (a :class:`~detector.data.camera.CameraStats`) in the
+    ONNX file's metadata under :data:`CAMERA_FILL_KEY`."""
+    import json
+
+    import onnx
+
+    values, what = stats.fill_values()
+    proto = onnx.load(os.fspath(path))
+    entry = proto.metadata_props.add()
+    entry.key, entry.value = CAMERA_FILL_KEY, json.dumps({"values": values, "from": what},
+                                                         sort_keys=True)
+    onnx.save(proto, os.fspath(path))
+
+
+def onnx_camera_fill(session) -> tuple[dict[str, float] | None, str | None]:
+    """``(fill values, what they are)`` an exported raw-cam file keeps, or ``(None, None)``."""
+    import json
+
+    text = session.get_modelmeta().custom_metadata_map.get(CAMERA_FILL_KEY)
+    if not text:
+        return None, None
+    try:
+        record = json.loads(text)
+        return dict(record["values"]), str(record["from"])
+    except (ValueError, KeyError, TypeError):
+        raise InputError(f"the ONNX file's {CAMERA_FILL_KEY} metadata is malformed") from None
+
+
+def onnx_cameras(session, file_camera, given=None, fill_policy: str = "error", *,
+                 where: str = "") -> tuple[np.ndarray, dict[str, float], dict[str, str]]:
+    """The ``1 x 4`` float32 ``cameras`` input for ``run_onnx`` from a file's settings,
+    ``given`` (as ``--camera``) and, with ``fill_policy="median"``, the fill values the
+    export stored; with the values and each one's source (``file``, ``--camera``,
+    ``fill``), as ``detector predict`` reports them."""
+    from ..data.camera import CAMERA_KEYS, resolve_camera
+
+    fill = None
+    if fill_policy == "median":
+        fill, _ = onnx_camera_fill(session)
+        if fill is None:
+            raise InputError("this ONNX file keeps no camera fill values (exported from a "
+                             "model without camera statistics, or by an older rawsight)")
+    elif fill_policy != "error":
+        raise InputError(f"unknown camera fill policy {fill_policy!r}; choose 'error' or "
+                         "'median'")
+    values, sources = resolve_camera(file_camera, given, fill, where=where)
+    vec = np.array([[values[k] for k in CAMERA_KEYS]], dtype=np.float32)
+    return vec, values, sources
 
 
 def onnx_session(path: str | os.PathLike, threads: int | None = None):
@@ -158,7 +217,11 @@ def compare_detections(reference: dict, candidate: dict, *, iou: float = 0.99,
 
 
 __all__ = [
+    "CAMERA_FILL_KEY",
     "EXAMPLE_CAMERA",
+    "add_camera_fill_metadata",
+    "onnx_camera_fill",
+    "onnx_cameras",
     "OUTPUT_NAMES",
     "OnnxDetector",
     "compare_detections",

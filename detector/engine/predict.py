@@ -30,6 +30,7 @@ import numpy as np
 from rawsight_format.atomic import atomic_path
 
 from ..data import CATEGORIES
+from ..data.bayer import fit_crop  # noqa: F401  (re-exported: predict's default crop)
 from ..errors import InputError
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
@@ -79,35 +80,9 @@ def _model_image(mosaic01: np.ndarray, representation: str):
     return t.unsqueeze(0), 1.0
 
 
-def fit_crop(shape: tuple[int, int], factor: int, crop: Sequence[int]) -> tuple[int, int, int, int]:
-    """``crop`` when it leaves sides that are multiples of ``2 * factor``; else a centred crop
-    (even top and left offsets) that does, for cameras other than PASCAL RAW's.
-
-    >>> fit_crop((4012, 6034), 10, (6, 6, 16, 18))
-    (6, 6, 16, 18)
-    >>> fit_crop((2328, 3516), 10, (6, 6, 16, 18))
-    (4, 4, 8, 8)
-    """
-    h, w = shape
-    top, bottom, left, right = (int(v) for v in crop)
-    block = 2 * factor
-    hc, wc = h - top - bottom, w - left - right
-    if hc >= block and wc >= block and hc % block == 0 and wc % block == 0:
-        return top, bottom, left, right
-
-    def centred(n: int) -> tuple[int, int]:
-        extra = n % block
-        lo = (extra // 2) & ~1
-        return lo, extra - lo
-
-    return (*centred(h), *centred(w))
-
-
 def raw_file_item(path: str | os.PathLike, representation: str, *, factor: int = 10,
                   crop: Sequence[int] | None = None) -> PredictItem:
     """A raw camera file, down-sampled like ``detector prepare``, ready for a raw model."""
-
-    from rawsight_format.rawmeta import RawFileError, visible_size
 
     from ..data.bayer import PAPER_CROP
     from ..data.rawio import downsample_raw_file, read_raw_mosaic
@@ -117,17 +92,14 @@ def raw_file_item(path: str | os.PathLike, representation: str, *, factor: int =
         img = read_raw_mosaic(path)
         mosaic = img.mosaic
         dr, dc = divmod(img.cfa_pattern.index("R"), 2)
-        mosaic = mosaic[dr:, dc:]
-        mosaic = mosaic[: mosaic.shape[0] // 2 * 2, : mosaic.shape[1] // 2 * 2]
-        eff_crop = (dr, 0, dc, 0)
+        h, w = mosaic.shape
+        # start on red; a side left odd loses its last row / column
+        eff_crop = (dr, (h - dr) % 2, dc, (w - dc) % 2)
+        mosaic = mosaic[dr:h - eff_crop[1], dc:w - eff_crop[3]]
     else:
-        want = tuple(crop) if crop is not None else PAPER_CROP
-        if crop is None and os.path.isfile(path):
-            try:
-                want = fit_crop(visible_size(path), factor, want)
-            except RawFileError as exc:
-                raise InputError(str(exc)) from None
-        img = downsample_raw_file(path, factor=factor, crop=want)
+        img = downsample_raw_file(path, factor=factor,
+                                  crop=tuple(crop) if crop is not None else PAPER_CROP,
+                                  fit_to_sensor=crop is None)
         mosaic, eff_crop = img.mosaic, img.crop
     if mosaic.shape[0] < MIN_INPUT_SIDE or mosaic.shape[1] < MIN_INPUT_SIDE:
         raise InputError(f"{path}: the model input would be {mosaic.shape[0]} x "
@@ -274,25 +246,62 @@ def draw_detections(item: PredictItem, detections: list[dict], path: str | os.Pa
     return path
 
 
-def format_camera(camera: dict) -> str:
-    """``ISO 400, 1/15 s, f/8, 55 mm`` (missing settings left out).
+def format_camera(camera: dict, sources: dict | None = None) -> str:
+    """``ISO 400, 1/15 s, f/8, 55 mm`` (missing settings left out); with ``sources``, each
+    value is followed by where it came from.
 
     >>> format_camera({"iso": 400.0, "exposure_time_s": 1 / 15, "f_number": 8.0,
     ...                "focal_length_mm": 55.0})
     'ISO 400, 1/15 s, f/8, 55 mm'
+    >>> format_camera({"iso": 800.0, "f_number": 2.8}, {"iso": "--camera", "f_number": "fill"})
+    'ISO 800 (--camera), f/2.8 (fill)'
     """
     parts = []
     iso, t = camera.get("iso"), camera.get("exposure_time_s")
     n, f = camera.get("f_number"), camera.get("focal_length_mm")
+    sources = sources or {}
+
+    def add(key: str, text: str) -> None:
+        parts.append(f"{text} ({sources[key]})" if key in sources else text)
+
     if isinstance(iso, (int, float)):
-        parts.append(f"ISO {iso:g}")
+        add("iso", f"ISO {iso:g}")
     if isinstance(t, (int, float)) and t > 0:
-        parts.append(f"1/{1 / t:.3g} s" if t < 1 else f"{t:.3g} s")
+        add("exposure_time_s", f"1/{1 / t:.3g} s" if t < 1 else f"{t:.3g} s")
     if isinstance(n, (int, float)):
-        parts.append(f"f/{n:g}")
+        add("f_number", f"f/{n:g}")
     if isinstance(f, (int, float)):
-        parts.append(f"{f:.3g} mm")
+        add("focal_length_mm", f"{f:.3g} mm")
     return ", ".join(parts)
+
+
+def model_camera_fill(model, fill_policy: str) -> tuple[dict[str, float] | None, dict | None]:
+    """``(fill values, record)`` for ``--fill-policy`` (``error``: ``(None, None)``): the
+    training statistics saved in the checkpoint (:meth:`CameraStats.fill_values`)."""
+    if fill_policy not in ("error", "median"):
+        raise InputError(f"unknown camera fill policy {fill_policy!r}; choose 'error' or "
+                         "'median'")
+    if fill_policy == "error" or getattr(model, "camera_stats", None) is None:
+        return None, None
+    values, what = model.camera_stats.fill_values()
+    return values, {"policy": fill_policy, "values": values, "from": what}
+
+
+def item_camera(item: PredictItem, uses_camera: bool, given: dict[str, float] | None,
+                fill: dict[str, float] | None) -> tuple[dict[str, float], dict[str, str]]:
+    """The settings used for ``item`` and their sources (:func:`resolve_camera`); a model
+    without a camera branch takes what there is, for the caption only."""
+    from rawsight_format.camera import is_camera_value
+
+    from ..data.camera import resolve_camera
+
+    if uses_camera:
+        return resolve_camera(item.camera, given, fill, where=item.source)
+    values = {k: float(v) for k, v in item.camera.items() if is_camera_value(v)}
+    sources = {k: "file" for k in values}
+    for k, v in (given or {}).items():
+        values[k], sources[k] = float(v), "--camera"
+    return values, sources
 
 
 def _unique(name: str, used: set[str]) -> str:
@@ -307,8 +316,14 @@ def _unique(name: str, used: set[str]) -> str:
 def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
                    factor: int = 10, crop: Sequence[int] | None = None,
                    score_thresh: float = 0.5, device=None, checkpoint: str | None = None,
-                   progress: bool = False) -> dict:
+                   progress: bool = False, camera: dict[str, float] | None = None,
+                   fill_policy: str = "error") -> dict:
     """Detect on every input and write ``NAME.png`` + ``NAME.json`` per item.
+
+    ``camera``: settings that replace the inputs' own (``--camera``); ``fill_policy``
+    ``"median"`` fills a setting an input lacks from the checkpoint's training statistics.
+    Each record's ``camera_source`` says per setting ``file``, ``--camera`` or ``fill``, and
+    so does the PNG's caption.
 
     Returns ``{"written": [{"png", "json", "source", "detections"}], "failed": {input:
     message}}``; a bad input is reported and the others go on. In a dataset input a bad
@@ -328,6 +343,7 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
     device = device or next(model.parameters()).device
     written, failed = [], {}
     used: set[str] = set()
+    fill, fill_record = model_camera_fill(model, fill_policy)
 
     def items_of(inp: str) -> Iterator[PredictItem]:
         what = check_input_kind(inp, model.kind)
@@ -342,8 +358,9 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
         try:
             for item in items_of(inp):
                 cams = None
+                values, sources = item_camera(item, model.uses_camera, camera, fill)
                 if model.uses_camera:
-                    vec = camera_vector(item.camera, where=item.source)
+                    vec = camera_vector(values, where=item.source)
                     cams = torch.tensor(vec[None], dtype=torch.float32, device=device)
                 out = model.detect([item.image.to(device)], cams)[0]
                 keep = out["scores"] >= score_thresh
@@ -355,7 +372,7 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
                                               out["scores"][keep].tolist())]
                 name = _unique(item.name, used)
                 h, w = item.image.shape[-2:]
-                title = f"{model.kind} | {item.source} | {format_camera(item.camera)}"
+                title = f"{model.kind} | {item.source} | {format_camera(values, sources)}"
                 png = draw_detections(item, dets, out_dir / f"{name}.png", title=title)
                 record = {
                     "source": item.source, "checkpoint": checkpoint, "model": model.kind,
@@ -363,7 +380,9 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
                     "image_size": [int(h * item.box_scale), int(w * item.box_scale)],
                     "coordinates": "x1, y1, x2, y2 in pixels of the (down-sampled) mosaic / "
                                    "RGB image; exclusive right and bottom edges",
-                    "camera": item.camera, "score_thresh": score_thresh, "info": item.info,
+                    "camera": values, "camera_source": sources, "camera_in_file": item.camera,
+                    "camera_fill": fill_record if "fill" in sources.values() else None,
+                    "caption": title, "score_thresh": score_thresh, "info": item.info,
                     "detections": dets, "ground_truth": item.ground_truth,
                 }
                 js = write_report_json(out_dir / f"{name}.json", record)
