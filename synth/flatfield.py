@@ -92,7 +92,7 @@ def write_flatfield(profile: SensorProfile, iso: float, out_dir: str | os.PathLi
     value (``single``, ``N``, ``R,G,B``, ``pascalraw`` or ``area``). Returns the
     ``flatfield.json`` content.
     """
-    from tqdm import tqdm
+    from rawsight_format.progress import progress_bar
 
     from rawsight_format.jsonio import write_json
 
@@ -143,7 +143,7 @@ def write_flatfield(profile: SensorProfile, iso: float, out_dir: str | os.PathLi
     scales: list[int] = []
 
     total = 2 + 2 * len(fractions)
-    bar = tqdm(total=total, desc="flatfield frames", unit="frame", disable=not progress)
+    bar = progress_bar(total=total, desc="flatfield frames", unit="frame", disable=not progress)
     dark = []
     for j in range(2):
         dark.append(frame(0.0, (0, j), f"dark/dark_{j}.dng"))

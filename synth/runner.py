@@ -31,15 +31,15 @@ def run_tasks(fn: Callable, tasks: Sequence[Any], keys: Sequence[str], *, worker
 
     Failures are reported per key and the others go on.
     """
-    from tqdm import tqdm
+    from rawsight_format.progress import progress_bar, write_line
 
     report = RunReport()
-    bar = tqdm(total=len(tasks), desc=desc, unit="item", disable=not progress)
+    bar = progress_bar(total=len(tasks), desc=desc, unit="item", disable=not progress)
 
     def done(key, result=None, exc=None):
         if exc is not None:
             report.failed[key] = _describe(exc)
-            tqdm.write(f"failed: {key}: {report.failed[key]}", file=sys.stderr)
+            write_line(f"failed: {key}: {report.failed[key]}", sys.stderr)
         else:
             report.done.append(key)
             report.results.append(result)

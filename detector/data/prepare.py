@@ -289,7 +289,7 @@ def prepare_pascalraw(root: str | os.PathLike, out: str | os.PathLike, *,
     skipped). Raises :class:`InputError` only when nothing can be done (no such folder,
     ``out`` holds another kind of dataset, bad settings).
     """
-    from tqdm import tqdm
+    from rawsight_format.progress import progress_bar
 
     from .bayer import check_crop, check_factor
 
@@ -346,8 +346,8 @@ def prepare_pascalraw(root: str | os.PathLike, out: str | os.PathLike, *,
                          f"{layout.annotations_dir}: no annotations found")
 
     results: list[dict] = []
-    bar = tqdm(total=len(tasks), desc="prepare pascalraw", unit="img", disable=not progress,
-               dynamic_ncols=True)
+    bar = progress_bar(total=len(tasks), desc="prepare pascalraw", unit="img",
+                       disable=not progress, dynamic_ncols=True)
     try:
         if workers == 1 or len(tasks) <= 1:
             for t in tasks:

@@ -328,7 +328,7 @@ def run_inference(model, dataset, *, device=None, batch_size: int = 4, workers: 
     """
     import torch
     from torch.utils.data import DataLoader
-    from tqdm import tqdm
+    from rawsight_format.progress import progress_bar
 
     from ..data.dataset import collate
 
@@ -338,7 +338,8 @@ def run_inference(model, dataset, *, device=None, batch_size: int = 4, workers: 
     loader = DataLoader(dataset, batch_size=batch_size, shuffle=False, num_workers=workers,
                         collate_fn=collate, generator=torch.Generator().manual_seed(0))
     gts, dets, cams = [], [], []
-    for images, targets, cameras in tqdm(loader, desc=desc, disable=not progress, leave=False):
+    for images, targets, cameras in progress_bar(loader, desc=desc, unit="batch",
+                                                    disable=not progress, leave=False):
         out = model.detect([im.to(device) for im in images], cameras.to(device))
         for im, t, d in zip(images, targets, out):
             gts.append({"image_id": int(t["image_id"]), "boxes": t["boxes"].numpy(),

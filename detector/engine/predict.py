@@ -331,9 +331,9 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
     dataset's other items still run.
     """
     import torch
-    from tqdm import tqdm
 
     from rawsight_format.jsonio import write_report_json
+    from rawsight_format.progress import progress_bar
     from rawsight_format.rawmeta import describe_exception
 
     from ..data.camera import camera_vector
@@ -354,7 +354,7 @@ def predict_inputs(model, inputs: Sequence[str], out_dir: str | os.PathLike, *,
         else:
             yield rgb_file_item(inp)
 
-    for inp in tqdm(list(inputs), desc="predict", disable=not progress):
+    for inp in progress_bar(list(inputs), desc="predict", unit="input", disable=not progress):
         try:
             for item in items_of(inp):
                 cams = None

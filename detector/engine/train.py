@@ -53,6 +53,7 @@ import csv
 import dataclasses
 import io
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -463,7 +464,7 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
               "and much slower than float32 here", flush=True)
     last_good = start_epoch if ckpt is not None else None
 
-    from tqdm import tqdm
+    from rawsight_format.progress import progress_bar, write_line
 
     try:
         for epoch in range(start_epoch, cfg.epochs):
@@ -481,8 +482,11 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
             sums = {k: 0.0 for k in LOSS_KEYS}
             sums["loss"] = 0.0
             steps = 0
-            bar = tqdm(loader, desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=not progress,
-                       leave=False, dynamic_ncols=True)
+            # not on a terminal: a plain line every 30 s within an epoch (the epoch line below
+            # is the per-epoch report)
+            bar = progress_bar(loader, desc=f"epoch {epoch + 1}/{cfg.epochs}", unit="step",
+                               disable=not progress, leave=False, every_percent=None,
+                               dynamic_ncols=True)
             for step, (images, targets, cameras) in enumerate(bar):
                 images = [im.to(device) for im in images]
                 if cfg.train_difficult:
@@ -565,8 +569,8 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
             if progress:
                 val = "".join(f" val {k} {record[f'val_{k}']:.3f}" for k in METRIC_KEYS
                               if record.get(f"val_{k}") is not None)
-                tqdm.write(f"epoch {epoch + 1}/{cfg.epochs}: loss {record['loss']:.4f}{val} "
-                           f"({record['seconds']:.1f} s)")
+                write_line(f"epoch {epoch + 1}/{cfg.epochs}: loss {record['loss']:.4f}{val} "
+                           f"({record['seconds']:.1f} s)", sys.stdout)
             if hooks.on_epoch_end(epoch, record):
                 break
     finally:

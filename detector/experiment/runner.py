@@ -334,9 +334,9 @@ def say(msg: str, progress: bool = True) -> None:
     if not progress:
         print(msg, file=sys.stderr)
         return
-    from tqdm import tqdm
+    from rawsight_format.progress import write_line
 
-    tqdm.write(msg, file=sys.stderr)
+    write_line(msg, sys.stderr)
 
 
 def read_run_status(run_dir: Path) -> dict | None:
