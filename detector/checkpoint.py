@@ -13,7 +13,8 @@ run code)::
     optimizer, scheduler, rng: for ``--resume`` (absent in weights-only files)
 
 Files are written to a temporary name and renamed (``os.replace``), so a killed run never
-leaves a half-written checkpoint. A file that is not a readable checkpoint is an
+leaves a half-written checkpoint, and a full disk keeps the previous file as it was: the
+write fails with one sentence (:class:`~rawsight_format.diskspace.DiskFullError`) saying so. A file that is not a readable checkpoint is an
 :class:`~detector.errors.InputError` naming it.
 """
 
@@ -87,9 +88,51 @@ def save_checkpoint(path: str | os.PathLike, model, *, optimizer=None, scheduler
         ckpt["rng"] = rng
     if extra:
         ckpt.update(extra)
-    with atomic_path(path) as tmp:
-        torch.save(ckpt, tmp)
+    try:
+        with atomic_path(path) as tmp:
+            torch.save(ckpt, tmp)
+    except Exception as exc:  # torch reports a full disk as a RuntimeError without errno
+        if disk_full_while_saving(path, ckpt, exc):
+            raise checkpoint_disk_full(path, ckpt) from None
+        raise
     return path
+
+
+def _tensor_bytes(obj: Any) -> int:
+    """Bytes of the tensors in a nested dict / list (about a checkpoint's size on disk)."""
+    import torch
+
+    if isinstance(obj, torch.Tensor):
+        return obj.element_size() * obj.nelement()
+    if isinstance(obj, dict):
+        return sum(_tensor_bytes(v) for v in obj.values())
+    if isinstance(obj, (list, tuple)):
+        return sum(_tensor_bytes(v) for v in obj)
+    return 0
+
+
+def disk_full_while_saving(path: Path, ckpt: dict, exc: BaseException) -> bool:
+    """Whether a failed ``torch.save`` of ``ckpt`` to ``path`` ran out of disk: an
+    ``ENOSPC`` error, or less free space left than the checkpoint's tensors take."""
+    from rawsight_format.diskspace import free_bytes, is_disk_full
+
+    if is_disk_full(exc):
+        return True
+    free = free_bytes(path.parent)
+    return free is not None and free < _tensor_bytes(ckpt)
+
+
+def checkpoint_disk_full(path: Path, ckpt: dict):
+    """The one sentence for a checkpoint that did not fit on the disk."""
+    from rawsight_format.diskspace import DiskFullError, format_bytes, free_bytes
+
+    free = free_bytes(path.parent)
+    kept = (f"the previous {path.name} is kept as it was" if path.exists()
+            else f"no {path.name} was written")
+    return DiskFullError(
+        f"{path}: the disk is full ({format_bytes(free or 0)} free, the checkpoint needs about "
+        f"{format_bytes(_tensor_bytes(ckpt))}); {kept}. Free space and run again (detector train: "
+        "--resume continues from the kept last.pt)")
 
 
 def _unreadable(path: Path, exc: BaseException) -> str:

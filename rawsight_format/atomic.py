@@ -33,6 +33,13 @@ def is_temporary(path: Path) -> bool:
     return name.startswith(".") and (name.endswith(TEMP_SUFFIX) or f"{TEMP_SUFFIX}." in name)
 
 
+def temporary_path(path: str | os.PathLike, suffix: str = TEMP_SUFFIX) -> Path:
+    """A fresh temporary name beside ``path`` (``.NAME.XXXXXXXXXXXX.tmp``), which
+    :func:`is_temporary` recognises and :func:`remove_temporaries` deletes."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}{suffix}")
+
+
 @contextmanager
 def atomic_path(path: str | os.PathLike, suffix: str = TEMP_SUFFIX) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` when the block ends.
@@ -44,7 +51,7 @@ def atomic_path(path: str | os.PathLike, suffix: str = TEMP_SUFFIX) -> Iterator[
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}{suffix}")
+    tmp = temporary_path(path, suffix)
     try:
         yield tmp
         os.replace(tmp, path)

@@ -6,8 +6,11 @@ Layout (``docs/dataset-format.md``): ``raw/ID.dng`` or ``raw/ID.npy``, ``rgb/ID.
 ``manifest.json``.
 
 Atomicity. Every file is written under a temporary name and renamed into place
-(:mod:`rawsight_format.atomic`). One item's files are committed in a fixed order, raw, rgb,
-mask, annotation, then ``meta/ID.json``: an item counts as present only when its meta file exists
+(:mod:`rawsight_format.atomic`). :meth:`DatasetFolder.commit_item` writes all of one item's
+files under temporary names first and renames them only when the whole item is written, in
+a fixed order, raw, rgb, mask, annotation, then ``meta/ID.json``; when a write fails (a full
+disk) its temporaries are removed and no file of it appears under its final name (a failure
+between the renames removes the item's files). An item counts as present only when its meta file exists
 (and every file it names), so raw and labels of one item appear together or not at all for
 every reader that goes by the meta files or by ``manifest.json`` (written last, after all
 items). :meth:`DatasetFolder.remove_partial` deletes the files of an uncommitted item and
@@ -193,21 +196,44 @@ class DatasetFolder:
         meta_data = json_bytes(record)  # fails before any file is written if not JSON-able
         xml = voc_xml(annotation)
         self.make_dirs()
-        if isinstance(raw, bytes):
-            atomic.atomic_write_bytes(p["raw"], raw)
-        else:
-            raw(p["raw"])
-        if rgb_png is not None:
-            atomic.atomic_write_bytes(p["rgb"], rgb_png)
-        elif p["rgb"].exists():
-            p["rgb"].unlink()
-        if mask_png is not None:
-            atomic.atomic_write_bytes(p["mask"], mask_png)
-        elif p["mask"].exists():
-            p["mask"].unlink()
-        atomic.atomic_write_bytes(p["annotation"], xml)
-        atomic.atomic_write_bytes(p["meta"], meta_data)  # the commit
+        files: list[tuple[str, bytes | RawWriter]] = [("raw", raw)]
+        files += [(key, data) for key, data in (("rgb", rgb_png), ("mask", mask_png))
+                  if data is not None]
+        files += [("annotation", xml), ("meta", meta_data)]  # meta last: the commit
+        staged = self._stage_files(p, files)
+        for key, data in (("rgb", rgb_png), ("mask", mask_png)):
+            if data is None and p[key].exists():
+                p[key].unlink()
+        try:
+            for key, tmp in staged:
+                os.replace(tmp, p[key])
+        except BaseException:
+            for _, tmp in staged:
+                tmp.unlink(missing_ok=True)
+            self.remove_partial(item_id)
+            raise
         return record
+
+    @staticmethod
+    def _stage_files(paths: Mapping[str, Path], files: Sequence[tuple[str, Any]]
+                     ) -> list[tuple[str, Path]]:
+        """Write each ``(key, bytes or RawWriter)`` to a temporary beside ``paths[key]``;
+        on any failure remove every temporary written so far and re-raise."""
+        staged: list[tuple[str, Path]] = []
+        try:
+            for key, data in files:
+                tmp = atomic.temporary_path(paths[key])
+                staged.append((key, tmp))
+                if isinstance(data, bytes):
+                    with open(tmp, "xb") as fh:
+                        fh.write(data)
+                else:
+                    data(tmp)
+        except BaseException:
+            for _, tmp in staged:
+                tmp.unlink(missing_ok=True)
+            raise
+        return staged
 
     def read_meta(self, item_id: str) -> dict[str, Any] | None:
         """The committed meta of an item, or None when the item is absent or incomplete."""

@@ -29,8 +29,11 @@ def run_tasks(fn: Callable, tasks: Sequence[Any], keys: Sequence[str], *, worker
               desc: str = "items") -> RunReport:
     """Run ``fn(task)`` for every task: in-process, in worker processes, or on Ray.
 
-    Failures are reported per key and the others go on.
+    Failures are reported per key and the others go on, except a full disk: the first
+    "no space left on device" stops the run with a
+    :class:`~rawsight_format.diskspace.DiskFullError` (every later item would fail too).
     """
+    from rawsight_format.diskspace import DiskFullError, is_disk_full
     from rawsight_format.progress import progress_bar, write_line
 
     report = RunReport()
@@ -39,6 +42,9 @@ def run_tasks(fn: Callable, tasks: Sequence[Any], keys: Sequence[str], *, worker
     def done(key, result=None, exc=None):
         if exc is not None:
             report.failed[key] = _describe(exc)
+            if is_disk_full(exc):
+                raise DiskFullError(f"the disk is full: item {key} could not be written "
+                                    f"({report.failed[key]})") from None
             write_line(f"failed: {key}: {report.failed[key]}", sys.stderr)
         else:
             report.done.append(key)

@@ -140,24 +140,23 @@ def test_same_item_same_bytes(tmp_path):
 
 def test_an_interrupted_item_is_not_committed_and_is_cleaned(tmp_path, monkeypatch):
     writer = DatasetWriter(tmp_path / "d")
-    real = format_folder.atomic.atomic_write_bytes
+    real = format_folder.os.replace
 
-    def dying(path, data):
-        if str(path).endswith(".json"):
-            # leave a temporary behind as a killed process would, then die
-            (path.parent / f".{path.name}.abc123.tmp").write_bytes(data[:10])
+    def dying(src, dst):
+        if str(dst).endswith(".json"):  # every other file of the item is in place by now
             raise KeyboardInterrupt
-        return real(path, data)
+        return real(src, dst)
 
-    monkeypatch.setattr(format_folder.atomic, "atomic_write_bytes", dying)
+    monkeypatch.setattr(format_folder.os, "replace", dying)
     with pytest.raises(KeyboardInterrupt):
         write(writer, 0)
-    monkeypatch.setattr(format_folder.atomic, "atomic_write_bytes", real)
-    assert writer.paths("000000")["raw"].exists()  # raw written, labels too, but no meta:
-    assert not writer.is_complete("000000")       # not committed
-    assert [p.name for p in writer.clean_temporaries()] == [".000000.json.abc123.tmp"]
-    writer.remove_partial("000000")
+    monkeypatch.setattr(format_folder.os, "replace", real)
+    assert not writer.is_complete("000000")  # not committed, and none of its files is left
     assert not any(p.exists() for p in writer.paths("000000").values())
+    assert writer.clean_temporaries() == []
+    # a process killed outright leaves only temporaries, which the next run deletes
+    (writer.root / "meta" / ".000000.json.abc123.tmp").write_bytes(b"{")
+    assert [p.name for p in writer.clean_temporaries()] == [".000000.json.abc123.tmp"]
     write(writer, 0)
     assert writer.is_complete("000000")
 

@@ -64,12 +64,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..generate import generate_dataset
+    from ..folder_guard import guarded_generate
 
     if args.n is None or args.n < 1:
         raise InputError(f"--n must be a positive integer, got {args.n}")
     job = build_job_from_args(args)
-    report = generate_dataset(job, args.out, args.n, workers=args.workers, ray_address=args.ray,
+    report = guarded_generate(job, args.out, args.n, workers=args.workers, ray_address=args.ray,
                               force=args.force, progress=not args.quiet)
     made, kept, failed = report["made"], report["kept"], report["failed"]
     print(f"synth generate: {args.out}: {len(made)} made, {len(kept)} kept, {len(failed)} failed")

@@ -40,15 +40,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..sweep import SweepSpec, parse_values, sweep
+    from ..folder_guard import guarded_sweep
+    from ..sweep import SweepSpec, parse_values
 
     spec = SweepSpec(param=args.param, values=parse_values(args.values, args.param),
                      pair=args.pair, rerender=args.rerender, base_iso=args.base_iso,
                      base_exposure_time_s=args.base_exposure_time_s,
                      base_f_number=args.base_f_number)
     job = build_job_from_args(args)
-    report = sweep(job, spec, args.out, args.scenes, workers=args.workers,
-                   ray_address=args.ray, force=args.force, progress=not args.quiet)
+    report = guarded_sweep(job, spec, args.out, args.scenes, workers=args.workers,
+                           ray_address=args.ray, force=args.force, progress=not args.quiet)
     print(f"synth sweep: {args.out}: {len(report['datasets'])} datasets "
           f"({', '.join(report['datasets'])}), {args.scenes} scenes, "
           f"{report['renders']} renders this run")
