@@ -40,7 +40,7 @@ def folder_lock(out: str | os.PathLike, command: str = "synth generate") -> Iter
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise InputError(f"{out}: cannot create its parent folder ({exc.strerror or exc})") from None
+        raise InputError(f"{out}: cannot create the output folder ({exc.strerror or exc})") from None
     lock = FileLock(str(path), timeout=0)
     try:
         lock.acquire()

@@ -201,3 +201,38 @@ def test_a_checkpoint_that_does_not_fit_keeps_the_previous_one(small_disk):
     # with room, the next save replaces it
     (disk / "last.pt").unlink()
     assert load_checkpoint(save_checkpoint(path, model, epoch=2))["epoch"] == 2
+
+
+def test_train_on_a_full_disk_keeps_last_pt_and_resumes(small_disk, tmp_path):
+    """``detector train``: epoch 2's checkpoints do not fit; the run stops with one sentence,
+    epoch 1's ``last.pt`` stays readable, and ``--resume`` finishes once there is room."""
+    import os
+
+    from fixtures_canonical import make_canonical_dataset
+
+    from detector.checkpoint import load_checkpoint
+    from detector.engine.train import TrainConfig, train
+
+    data = make_canonical_dataset(tmp_path / "data", n=4, size=(48, 48), seed=4)
+    tiny = dict(box_batch_size_per_image=16, box_head_width=32, rpn_batch_size_per_image=32,
+                rpn_pre_nms_top_n_train=64, rpn_post_nms_top_n_train=32,
+                rpn_pre_nms_top_n_test=50, rpn_post_nms_top_n_test=20)
+
+    def cfg(epochs):
+        return TrainConfig(data=[str(data)], out=str(disk / "run"), model="raw",
+                           backbone="resnet18", epochs=epochs, lr=0.005, warmup_iters=2,
+                           model_options=tiny, progress=False, seed=7)
+
+    disk = small_disk("1g")
+    train(cfg(1))
+    st = os.statvfs(disk)
+    used = (st.f_blocks - st.f_bfree) * st.f_frsize
+    small_disk.remount(disk, str(used + 1024 * 1024))  # 1 MB to spare: no second checkpoint
+    with pytest.raises(DiskFullError, match="the disk is full"):
+        train(cfg(2), resume=True, given={"epochs"})
+    kept = load_checkpoint(disk / "run" / "last.pt")
+    assert kept["epoch"] == 1 and "optimizer" in kept
+    assert not [p for p in (disk / "run").iterdir() if p.name.startswith(".")]  # no temporary
+    small_disk.remount(disk, "1g")
+    result = train(cfg(2), resume=True, given={"epochs"})
+    assert load_checkpoint(result.last_checkpoint)["epoch"] == 2
