@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import sys
 import time
 from pathlib import Path
 from typing import Any, Mapping
@@ -238,11 +239,14 @@ class Logging(HookBase):
                   "emulated and much slower than float32 here", flush=True)
 
     def before_epoch(self, trainer) -> None:
-        from tqdm import tqdm
+        from rawsight_format.progress import progress_bar
 
-        self.bar = tqdm(total=trainer.steps_per_epoch, disable=not self.progress,
-                        desc=f"epoch {trainer.epoch + 1}/{trainer.cfg.epochs}", leave=False,
-                        dynamic_ncols=True)
+        # not on a terminal: a plain line every 30 s within an epoch (the epoch line of
+        # after_epoch is the per-epoch report)
+        self.bar = progress_bar(total=trainer.steps_per_epoch, disable=not self.progress,
+                                desc=f"epoch {trainer.epoch + 1}/{trainer.cfg.epochs}",
+                                unit="step", leave=False, every_percent=None,
+                                dynamic_ncols=True)
 
     def after_step(self, trainer) -> None:
         lr = trainer.optimizer.param_groups[0]["lr"]
@@ -259,7 +263,7 @@ class Logging(HookBase):
         self.bar.update(1)
 
     def after_epoch(self, trainer) -> None:
-        from tqdm import tqdm
+        from rawsight_format.progress import write_line
 
         self.bar.close()
         record = trainer.record
@@ -273,8 +277,8 @@ class Logging(HookBase):
         if self.progress:
             val = "".join(f" val {k} {record[f'val_{k}']:.3f}" for k in METRIC_KEYS
                           if record.get(f"val_{k}") is not None)
-            tqdm.write(f"epoch {trainer.epoch + 1}/{trainer.cfg.epochs}: loss "
-                       f"{record['loss']:.4f}{val} ({record['seconds']:.1f} s)")
+            write_line(f"epoch {trainer.epoch + 1}/{trainer.cfg.epochs}: loss "
+                       f"{record['loss']:.4f}{val} ({record['seconds']:.1f} s)", sys.stdout)
 
     def after_train(self, trainer) -> None:
         if self.bar is not None:
