@@ -9,6 +9,8 @@ It imports neither ``synth`` nor ``detector`` (and they do not import each other
 - :mod:`~rawsight_format.schema`: format name and version, classes, item ids, paths;
 - :mod:`~rawsight_format.voc`, :mod:`~rawsight_format.coco`,
   :mod:`~rawsight_format.manifest`: the label, index and split files;
+- :mod:`~rawsight_format.digest`: the manifest's SHA-256 digests of every file and of the
+  whole dataset;
 - :mod:`~rawsight_format.folder`: one dataset folder, its items and their commit order;
 - :mod:`~rawsight_format.rawmeta`: camera metadata of raw files;
 - :mod:`~rawsight_format.atomic`, :mod:`~rawsight_format.jsonio`: atomic writes, JSON;

@@ -31,6 +31,7 @@ import numpy as np
 from . import atomic
 from .camera import CAMERA_KEYS
 from .coco import coco_dataset
+from .digest import digest_record, index_files
 from .errors import InputError
 from .jsonio import json_bytes, read_json, write_json
 from .manifest import build_manifest, split_ids, write_id_list
@@ -269,11 +270,12 @@ class DatasetFolder:
         must be committed; its annotation is read back, so ``coco.json`` always agrees
         with ``annotations/``.
         """
-        annotations, file_names, segmentations = {}, {}, {}
+        annotations, file_names, segmentations, metas = {}, {}, {}, {}
         for item_id in ids:
             meta = self.read_meta(item_id)
             if meta is None:
                 raise InputError(f"{self.root}: item {item_id} is missing or incomplete")
+            metas[item_id] = meta
             annotations[item_id] = read_voc(self.paths(item_id)["annotation"])
             file_names[item_id] = meta.get("rgb_file") or meta["raw_file"]
             segmentations[item_id] = item_segmentations(self.root, meta, f"{item_id}: meta")
@@ -283,10 +285,12 @@ class DatasetFolder:
         per_category = {name: 0 for name in CATEGORIES.values()}
         for ann in coco["annotations"]:
             per_category[CATEGORIES[ann["category_id"]]] += 1
-        manifest = build_manifest(ids, source=source, config=config, seed=seed, splits=splits,
-                                  per_category=per_category, version=version, extra=extra)
         write_json(self.root / "coco.json", coco)
         for name, members in splits.items():
             write_id_list(self.root / "splits" / f"{check_id(name, 'split name')}.txt", members)
+        digests = digest_record(self.root, metas, index_files(self.root, list(splits)))
+        manifest = build_manifest(ids, source=source, config=config, seed=seed, splits=splits,
+                                  per_category=per_category, version=version,
+                                  extra={**(extra or {}), "digests": digests})
         write_json(self.root / "manifest.json", manifest)
         return manifest

@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "synth.commands.flatfield",
     "synth.commands.calibrate",
     "synth.commands.compare",
+    "synth.commands.verify",
 )
 
 

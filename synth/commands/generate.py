@@ -82,4 +82,5 @@ def run(args: argparse.Namespace) -> int:
     print(f"  {m['count']} images, {m['counts']['objects']} objects "
           f"({', '.join(f'{k} {v}' for k, v in m['counts']['per_category'].items())}); "
           f"splits train {m['counts']['splits']['train']} / test {m['counts']['splits']['test']}")
+    print(f"  dataset digest (sha256, synth verify): {m['digests']['dataset']}")
     return 0
