@@ -1,0 +1,366 @@
+"""Where ``synth generate`` spends its time: a per-stage profile of whole scenes, and the
+distinct scenes per CPU-minute of settings measured side by side.
+
+Profile (default): the benchmark's generate settings (``datasets/bench.yaml`` +
+``datasets/bench-camera.yaml``, 300 x 200, 32 spp, 4 captures per scene) run through the
+real per-scene function (:func:`synth.captures.make_scene`) in this process, on
+``--scenes`` scenes after one warm-up scene. The stages are timed by wrapping the functions
+that do them (wall and process CPU seconds, exclusive of nested stages):
+
+- scene sampling (``synth.scene.sample_scene``) and mesh building (``gather_meshes``,
+  ``merge_group``, ``id_mesh``, ``vertex_normals``: Python and numpy);
+- Mitsuba parameter writes (the rest of ``Renderer._fill`` and ``_set_time``) and
+  ``SceneParameters.update`` (Mitsuba's scene update: the Embree BVH rebuild);
+- ``mi.render`` per integrator (colour, denoiser guides, ids): calls, seconds, and from
+  Dr.Jit's kernel history the kernels launched, compiled, loaded from disk or found in
+  memory, and the code-generation / LLVM compile milliseconds;
+- the noise floor (``raw_noise``, ``noise_floor``), denoising (the image's Open Image
+  Denoise pass apart from the two passes that measure the denoised floor);
+- labels (``synth.labels.compute_labels``), the sensor model (``SensorModel.expose``), the
+  ISP (``render_srgb8``), file writing (the rest of ``DatasetWriter.write_item``).
+
+Compare (``--compare A,B,...``): each named setting (:data:`SETTINGS`) generates the same
+scenes in a process of its own, alternated ABAB... ``--repeats`` times, so that load on a
+shared machine hits every setting alike; prints CPU seconds per scene, the ratios to the
+first setting, and the median noise floors (raw and denoised, as ``bench_render.py``
+measures them).
+
+    .venv/bin/python benchmarks/bench_generate.py [--scenes 4]
+    .venv/bin/python benchmarks/bench_generate.py --compare today,fast --scenes 4 --repeats 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+#: Named settings for ``--compare``: overrides of the scene config's ``render`` section
+#: (``render``) and of the job (``job``). ``today`` is the benchmark as committed before
+#: issue 24.
+SETTINGS: dict[str, dict] = {
+    "today": {"render": {"russian_roulette_depth": 5, "measure_denoised_noise": True}},
+    "no-floor": {"render": {"russian_roulette_depth": 5, "measure_denoised_noise": False}},
+    "new": {"render": {}},  # the committed defaults
+}
+
+
+class StageClock:
+    """Exclusive wall / CPU seconds and call counts per stage, for nested wrapped calls."""
+
+    def __init__(self):
+        self.wall = defaultdict(float)
+        self.cpu = defaultdict(float)
+        self.calls = defaultdict(int)
+        self._stack: list[list] = []  # [stage, wall0, cpu0, child_wall, child_cpu]
+
+    @contextlib.contextmanager
+    def stage(self, name: str):
+        frame = [name, time.perf_counter(), time.process_time(), 0.0, 0.0]
+        self._stack.append(frame)
+        try:
+            yield
+        finally:
+            self._stack.pop()
+            wall = time.perf_counter() - frame[1]
+            cpu = time.process_time() - frame[2]
+            self.wall[name] += wall - frame[3]
+            self.cpu[name] += cpu - frame[4]
+            self.calls[name] += 1
+            if self._stack:
+                self._stack[-1][3] += wall
+                self._stack[-1][4] += cpu
+
+    def wrap(self, owner, attr: str, name: str | None = None, namer=None):
+        """Replace ``owner.attr`` by a timed wrapper (``namer(*args)`` picks the stage)."""
+        original = getattr(owner, attr)
+        clock = self
+
+        def wrapper(*args, **kwargs):
+            with clock.stage(namer(*args, **kwargs) if namer else name):
+                return original(*args, **kwargs)
+
+        setattr(owner, attr, wrapper)
+        return original
+
+
+def instrument(clock: StageClock, renderer) -> dict:
+    """Wrap the stages' functions (see the module docstring); returns the kernel tally."""
+    import drjit as dr
+    import mitsuba as mi
+    import pyoidn
+
+    import synth.isp
+    import synth.labels
+    import synth.render as render
+    import synth.render_buffers as buffers
+    import synth.render_sampling as sampling
+    import synth.scene
+    from synth.dataset import DatasetWriter
+    from synth.sensor import SensorModel
+
+    clock.wrap(synth.scene, "sample_scene", "scene sampling")
+    for mod in (render, buffers):
+        for fn in ("gather_meshes", "merge_group", "id_mesh", "vertex_normals"):
+            if hasattr(mod, fn):
+                clock.wrap(mod, fn, "mesh building (numpy)")
+    clock.wrap(render.Renderer, "_fill", "Mitsuba parameter writes")
+    clock.wrap(render.Renderer, "_set_time", "Mitsuba parameter writes")
+    clock.wrap(mi.SceneParameters, "update", "scene update + BVH build")
+    kernels = defaultdict(float)
+    integrator_names = {id(renderer._integrator): "colour", id(renderer._aux_integrator): "guides",
+                        id(renderer._id_integrator): "ids"}
+    original_render = mi.render
+
+    def timed_render(*args, **kwargs):
+        name = integrator_names.get(id(kwargs.get("integrator")), "other")
+        dr.kernel_history_clear()
+        with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True), \
+                clock.stage(f"mi.render {name}"):
+            out = original_render(*args, **kwargs)
+            dr.eval(out)
+            dr.sync_thread()
+        for k in dr.kernel_history([dr.KernelType.JIT]):
+            kernels["launched"] += 1
+            kernels["codegen_ms"] += k.get("codegen_time", 0.0)
+            if k.get("cache_hit"):
+                kernels["memory cache"] += 1
+            elif k.get("cache_disk"):
+                kernels["disk cache"] += 1
+                kernels["load_ms"] += k.get("backend_time", 0.0)
+            else:
+                kernels["compiled"] += 1
+                kernels["compile_ms"] += k.get("backend_time", 0.0)
+        return out
+
+    mi.render = timed_render
+    clock.wrap(sampling, "raw_noise", "noise floor statistics")
+    clock.wrap(sampling, "noise_floor", "noise floor statistics")
+    render.raw_noise = sampling.raw_noise
+    denoise_calls = [0]
+    original_denoise = sampling.denoise
+
+    def timed_denoise(*args, **kwargs):
+        denoise_calls[0] = 0
+        with clock.stage("denoise (image)"):
+            return original_denoise(*args, **kwargs)
+
+    original_oidn = pyoidn.denoise
+
+    def timed_oidn(*args, **kwargs):
+        denoise_calls[0] += 1
+        name = "denoise (image)" if denoise_calls[0] == 1 else "denoised noise floor (2 passes)"
+        with clock.stage(name):
+            return original_oidn(*args, **kwargs)
+
+    sampling.denoise = render.denoise = timed_denoise
+    pyoidn.denoise = timed_oidn
+    clock.wrap(synth.labels, "compute_labels", "labels")
+    clock.wrap(SensorModel, "expose", "sensor model")
+    clock.wrap(synth.isp, "render_srgb8", "ISP (rgb/ID.png)")
+    clock.wrap(DatasetWriter, "write_item", "file writing (DNG, PNGs, XML, JSON)")
+    return kernels
+
+
+def bench_job(scenes_override: dict | None = None, job_override: dict | None = None):
+    """The benchmark's job (``datasets/README.md``'s cpu-small command) with overrides."""
+    import dataclasses
+
+    from synth.generate import build_job
+
+    job = build_job(sensor=str(ROOT / "datasets/bench-camera.yaml"),
+                    config_path=str(ROOT / "datasets/bench.yaml"), width=300, height=200,
+                    spp=32, seed=0, captures_per_scene=4)
+    if scenes_override:
+        cfg = dict(job.scene_config)
+        cfg["render"] = {**cfg.get("render", {}), **scenes_override}
+        job = dataclasses.replace(job, scene_config=cfg)
+    if job_override:
+        job = dataclasses.replace(job, **job_override)
+    return job
+
+
+def run_scenes(job, renderer, indices, out: Path, clock: StageClock | None = None) -> dict:
+    """``make_scene`` for each scene index; per-scene wall / CPU seconds and noise floors."""
+    from synth.captures import SceneTask, make_scene
+
+    rows = []
+    for i in indices:
+        c0, t0 = time.process_time(), time.perf_counter()
+        ctx = clock.stage("other (generate loop, exposure, meta)") if clock else contextlib.nullcontext()
+        with ctx:
+            res = make_scene(SceneTask(job=job, out_dir=str(out), index=i,
+                                       captures=tuple(range(job.captures_per_scene))), renderer)
+        meta = json.loads((out / "meta" / f"{res['ids'][0]}.json").read_text())
+        nf = meta["render"]["stats"].get("noise_floor") or {}
+        rows.append({"index": i, "cpu_s": time.process_time() - c0, "wall_s": time.perf_counter() - t0,
+                     "images": len(res["ids"]), "calls": meta["render"]["stats"].get("mitsuba_render_calls"),
+                     "subframes": meta["render"]["stats"].get("subframes"),
+                     "raw_floor": (nf.get("raw") or {}).get("median_rel_error"),
+                     "denoised_floor": renderer.last_denoised_floor})
+    return {"rows": rows}
+
+
+def attach_denoised_floor(renderer) -> None:
+    """Keep the last render's denoised noise floor (not written to meta files)."""
+    renderer.last_denoised_floor = None
+    original = renderer.render
+
+    def render(*args, **kwargs):
+        res = original(*args, **kwargs)
+        renderer.last_denoised_floor = ((res.stats.get("noise_floor") or {}).get("denoised") or {}
+                                        ).get("median_rel_error")
+        return res
+
+    renderer.render = render
+
+
+def profile(args) -> int:
+    from synth.generate import renderer_for
+
+    job = bench_job()
+    renderer = renderer_for(None, job.scene_config)
+    attach_denoised_floor(renderer)
+    clock = StageClock()
+    kernels = instrument(clock, renderer)
+    out = Path(tempfile.mkdtemp(prefix="bench_generate_"))
+    load0 = os.getloadavg()[0]
+    t0 = time.perf_counter()
+    warm = run_scenes(job, renderer, [args.first], out, clock)["rows"][0]
+    first_kernels = dict(kernels)
+    print(f"bench_generate: benchmark settings (300 x 200, 32 spp, 4 captures per scene), "
+          f"{os.cpu_count()} CPUs, load average {load0:.1f} at the start; Dr.Jit cache "
+          f"{os.environ.get('DRJIT_CACHE_DIR', '~/.drjit')}")
+    print(f"  warm-up scene {args.first}: {warm['wall_s']:.1f} s wall, {warm['cpu_s']:.1f} CPU-s; "
+          f"kernels: {int(first_kernels.get('launched', 0))} launched, "
+          f"{int(first_kernels.get('compiled', 0))} compiled "
+          f"({first_kernels.get('compile_ms', 0) / 1000:.2f} s), "
+          f"{int(first_kernels.get('disk cache', 0))} from disk "
+          f"({first_kernels.get('load_ms', 0) / 1000:.2f} s), "
+          f"{int(first_kernels.get('memory cache', 0))} in memory")
+    clock.wall.clear(), clock.cpu.clear(), clock.calls.clear(), kernels.clear()
+    rows = run_scenes(job, renderer, range(args.first + 1, args.first + 1 + args.scenes), out,
+                      clock)["rows"]
+    n = len(rows)
+    total_cpu = sum(r["cpu_s"] for r in rows)
+    total_wall = sum(r["wall_s"] for r in rows)
+    print(f"\n  per scene, mean of {n} scenes (4 images each; load average now "
+          f"{os.getloadavg()[0]:.1f}):")
+    print(f"  {'stage':<40} {'calls':>6} {'wall s':>8} {'CPU s':>8} {'CPU %':>6}")
+    for name in sorted(clock.cpu, key=lambda k: -clock.cpu[k]):
+        print(f"  {name:<40} {clock.calls[name] / n:6.1f} {clock.wall[name] / n:8.3f} "
+              f"{clock.cpu[name] / n:8.3f} {100 * clock.cpu[name] / total_cpu:6.1f}")
+    print(f"  {'total':<40} {'':>6} {total_wall / n:8.3f} {total_cpu / n:8.3f} {100.0:6.1f}")
+    print(f"  kernels per scene: {kernels['launched'] / n:.1f} launched, "
+          f"{kernels['compiled'] / n:.1f} compiled, {kernels['disk cache'] / n:.1f} from disk, "
+          f"{kernels['memory cache'] / n:.1f} in memory; code generation "
+          f"{kernels['codegen_ms'] / n / 1000:.3f} s, LLVM compile "
+          f"{kernels['compile_ms'] / n / 1000:.3f} s per scene")
+    print(f"  sub-frames per scene: {[r['subframes'] for r in rows]}; mi.render calls: "
+          f"{[r['calls'] for r in rows]}")
+    print(f"  images per CPU-minute: {60 * 4 * n / total_cpu:.1f}; distinct scenes per "
+          f"CPU-minute: {60 * n / total_cpu:.2f} (wall: {60 * n / total_wall:.2f} scenes/min)")
+    print(f"  median noise floor raw {np.median([r['raw_floor'] for r in rows]):.4f}, denoised "
+          f"{np.median([r['denoised_floor'] or np.nan for r in rows]):.4f}")
+    return 0
+
+
+def one_setting(args) -> int:
+    """Child process of ``--compare``: one setting, JSON on stdout's last line."""
+    from synth.generate import renderer_for
+
+    spec = SETTINGS[args.setting]
+    render = dict(spec.get("render", {}))
+    if args.floors:  # measure the denoised noise floor (as bench_render.py does)
+        render["measure_denoised_noise"] = True
+    if args.jit_threads:
+        import drjit as dr
+
+        dr.set_thread_count(args.jit_threads)
+    job = bench_job(render, spec.get("job"))
+    renderer = renderer_for(None, job.scene_config)
+    attach_denoised_floor(renderer)
+    out = Path(tempfile.mkdtemp(prefix=f"bench_generate_{args.setting}_"))
+    run_scenes(job, renderer, [args.first], out)  # warm-up (kernels)
+    res = run_scenes(job, renderer, range(args.first + 1, args.first + 1 + args.scenes), out)
+    res["load"] = os.getloadavg()[0]
+    print(json.dumps(res))
+    return 0
+
+
+def compare(args) -> int:
+    names = args.compare.split(",")
+    unknown = [n for n in names if n not in SETTINGS]
+    if unknown:
+        print(f"unknown settings {unknown}; known: {', '.join(SETTINGS)}", file=sys.stderr)
+        return 2
+    results = defaultdict(list)
+    for rep in range(args.repeats):
+        for name in (names if rep % 2 == 0 else names[::-1]):
+            cmd = [sys.executable, __file__, "--setting", name, "--scenes", str(args.scenes),
+                   "--first", str(args.first), "--jit-threads", str(args.jit_threads)]
+            if args.floors:
+                cmd.append("--floors")
+            proc = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=ROOT)
+            if proc.returncode != 0:
+                print(proc.stderr[-3000:], file=sys.stderr)
+                return 1
+            results[name].append(json.loads(proc.stdout.strip().splitlines()[-1]))
+    print(f"bench_generate --compare: scenes {args.first + 1}..{args.first + args.scenes} of the "
+          f"benchmark (after one warm-up scene), {args.repeats} alternating repeats, "
+          f"{os.cpu_count()} CPUs, Dr.Jit threads {args.jit_threads or 'all'}"
+          f"{', denoised floors measured' if args.floors else ''}")
+    base = None
+    for name in names:
+        runs = results[name]
+        cpu = [sum(r["cpu_s"] for r in run["rows"]) / len(run["rows"]) for run in runs]
+        wall = [sum(r["wall_s"] for r in run["rows"]) / len(run["rows"]) for run in runs]
+        rows = runs[0]["rows"]
+        raw = float(np.median([r["raw_floor"] for r in rows]))
+        den = [r["denoised_floor"] for r in rows if r["denoised_floor"] is not None]
+        den_s = f"{np.median(den):.4f}" if den else "n/a"
+        mean_cpu = float(np.mean(cpu))
+        base = base or (mean_cpu, raw, float(np.median(den)) if den else None)
+        print(f"  {name:<14} CPU s/scene {' '.join(f'{c:6.2f}' for c in cpu)}  wall s/scene "
+              f"{' '.join(f'{w:6.2f}' for w in wall)}  scenes/CPU-min {60 / mean_cpu:5.2f} "
+              f"({base[0] / mean_cpu:4.2f}x)  floor raw {raw:.4f} denoised {den_s}"
+              + (f" ({np.median(den) / base[2]:.3f}x)" if den and base[2] else "")
+              + f"  calls {[r['calls'] for r in rows]}  loads {[round(r['load'], 1) for r in runs]}")
+    return 0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scenes", type=int, default=4, help="scenes averaged (after a warm-up)")
+    ap.add_argument("--first", type=int, default=0, help="index of the warm-up scene")
+    ap.add_argument("--compare", default=None, help=f"settings to compare: {', '.join(SETTINGS)}")
+    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--setting", default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--floors", action="store_true",
+                    help="--compare: measure the denoised noise floor in every setting (two "
+                         "more denoiser passes per scene, in every setting's time)")
+    ap.add_argument("--jit-threads", type=int, default=0,
+                    help="Dr.Jit threads per process (0: all cores); 1 keeps CPU seconds "
+                         "honest on a loaded machine (no thread waits for another)")
+    args = ap.parse_args()
+    if args.setting:
+        return one_setting(args)
+    if args.compare:
+        return compare(args)
+    return profile(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
