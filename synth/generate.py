@@ -62,7 +62,7 @@ from .runner import RunReport, import_ray, run_tasks  # noqa: F401  (re-exported
 from .sensor import CameraSettings, SensorModel, SensorProfile, load_profile
 
 __all__ = ["PASCALRAW_PHOTOSITES", "Job", "build_job", "generate_dataset", "item_id", "item_seed",
-           "renderer_for", "limit_threads"]
+           "renderer_for", "limit_threads", "worker_renderer"]
 
 STATE_FILE = ".rawsight-generate.json"
 ID_DIGITS = 6
@@ -73,7 +73,7 @@ STREAM_SCENE, STREAM_EXPOSURE, STREAM_RENDER, STREAM_SENSOR = 0, 1, 2, 3
 DETERMINISTIC_STATS = ("variant", "mitsuba_version", "spp", "width", "height", "seed",
                        "radiance_unit", "subframes", "blur_px", "mitsuba_render_calls",
                        "denoised", "denoiser", "noise_floor", "nonfinite_pixels",
-                       "labels_convention", "significant_bits")
+                       "labels_convention", "significant_bits", "rr_depth", "max_depth")
 
 
 def item_id(index: int) -> str:
@@ -418,6 +418,13 @@ def renderer_for(renderer: RenderBackend | None = None,
     return Renderer.from_config(scene_config or {})
 
 
+def worker_renderer(task) -> RenderBackend:
+    """The renderer a worker process makes for a batch of tasks (``task.threads`` Dr.Jit
+    threads; :func:`synth.runner.run_batch`)."""
+    limit_threads(task.threads)
+    return renderer_for(None, task.job.scene_config)
+
+
 def limit_threads(threads: int | None) -> None:
     """Give each worker its share of the cores (Dr.Jit otherwise uses all of them)."""
     if not threads:
@@ -545,7 +552,7 @@ def generate_dataset(job: Job, out_dir: str | os.PathLike, n: int, *, workers: i
         renderer = renderer_for(None, job.scene_config)  # one renderer for all in-process items
     report = run_tasks(make_scene, tasks, [item_id(t.index) for t in tasks], workers=workers,
                        ray_address=ray_address, renderer=renderer, progress=progress,
-                       desc="generate")
+                       desc="generate", renderer_factory=worker_renderer)
     made = sorted(c for r in report.results for c in r["ids"])
     result = {"out": str(out), "made": made, "kept": kept,
               "failed": dict(sorted(report.failed.items())), "manifest": None,

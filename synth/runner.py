@@ -24,12 +24,50 @@ def _describe(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}"
 
 
+#: Worker-process batches per worker (``run_tasks(..., renderer_factory=...)``): each batch
+#: makes one renderer, so a few batches per worker keep the load balanced without making
+#: a renderer per task.
+BATCHES_PER_WORKER = 4
+
+
+def run_batch(fn: Callable, tasks: Sequence[Any], renderer_factory: Callable
+              ) -> list[tuple[Any, str | None]]:
+    """``fn(task, renderer)`` for each task with ONE renderer (``renderer_factory(task)``,
+    made for the first task), in a worker process: ``[(result, None) or (None, why)]``.
+
+    A renderer per task would rebuild Mitsuba's scene template and retrace its kernels
+    for every scene (benchmarks/bench_generate.py measures the cost)."""
+    renderer, out = None, []
+    for task in tasks:
+        try:
+            if renderer is None:
+                renderer = renderer_factory(task)
+            out.append((fn(task, renderer), None))
+        except Exception as exc:  # a bad item is reported, the others go on
+            out.append((None, _describe(exc)))
+    return out
+
+
+def batches(n: int, workers: int) -> list[range]:
+    """Contiguous index ranges of ``n`` tasks for ``workers`` processes.
+
+    >>> [list(r) for r in batches(5, 2)]
+    [[0], [1], [2], [3], [4]]
+    >>> [len(r) for r in batches(200, 2)]
+    [25, 25, 25, 25, 25, 25, 25, 25]
+    """
+    size = max(1, -(-n // (workers * BATCHES_PER_WORKER)))
+    return [range(i, min(i + size, n)) for i in range(0, n, size)]
+
+
 def run_tasks(fn: Callable, tasks: Sequence[Any], keys: Sequence[str], *, workers: int = 1,
               ray_address: str | None = None, renderer=None, progress: bool = True,
-              desc: str = "items") -> RunReport:
+              desc: str = "items", renderer_factory: Callable | None = None) -> RunReport:
     """Run ``fn(task)`` for every task: in-process, in worker processes, or on Ray.
 
-    Failures are reported per key and the others go on.
+    Failures are reported per key and the others go on. ``renderer_factory`` (worker
+    processes only): ``fn(task, renderer)`` runs in batches (:func:`batches`) that share
+    one renderer made by ``renderer_factory(task)`` (a picklable top-level function).
     """
     from tqdm import tqdm
 
@@ -65,15 +103,18 @@ def run_tasks(fn: Callable, tasks: Sequence[Any], keys: Sequence[str], *, worker
             ctx = multiprocessing.get_context("spawn")
             pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
             try:
-                futures = {pool.submit(fn, task): key for key, task in zip(keys, tasks)}
-                for fut in as_completed(futures):
-                    key = futures[fut]
-                    try:
-                        res = fut.result()
-                    except Exception as exc:
-                        done(key, exc=exc)
-                    else:
-                        done(key, res)
+                if renderer_factory is not None:
+                    _run_batches(pool, fn, tasks, keys, workers, renderer_factory, done)
+                else:
+                    futures = {pool.submit(fn, task): key for key, task in zip(keys, tasks)}
+                    for fut in as_completed(futures):
+                        key = futures[fut]
+                        try:
+                            res = fut.result()
+                        except Exception as exc:
+                            done(key, exc=exc)
+                        else:
+                            done(key, res)
             except BaseException:
                 pool.shutdown(wait=False, cancel_futures=True)
                 raise
@@ -81,6 +122,26 @@ def run_tasks(fn: Callable, tasks: Sequence[Any], keys: Sequence[str], *, worker
     finally:
         bar.close()
     return report
+
+
+def _run_batches(pool, fn, tasks, keys, workers: int, renderer_factory, done) -> None:
+    from concurrent.futures import as_completed
+
+    futures = {pool.submit(run_batch, fn, [tasks[i] for i in r], renderer_factory): r
+               for r in batches(len(tasks), workers)}
+    for fut in as_completed(futures):
+        r = futures[fut]
+        try:
+            results = fut.result()
+        except Exception as exc:  # the worker process died: every task of the batch failed
+            for i in r:
+                done(keys[i], exc=exc)
+            continue
+        for i, (res, why) in zip(r, results):
+            if why is None:
+                done(keys[i], res)
+            else:
+                done(keys[i], exc=InputError(why))
 
 
 def import_ray():

@@ -45,6 +45,7 @@ from .generate import (
     renderer_for,
     run_tasks,
     sample_item_scene,
+    worker_renderer,
     write_capture,
 )
 from .sensor import SensorModel
@@ -257,7 +258,7 @@ def sweep(job: Job, spec: SweepSpec, out_dir: str | os.PathLike, scenes: int, *,
              for i in todo]
     report = run_tasks(make_sweep_scene, tasks, [ids[i] for i in todo], workers=workers,
                        ray_address=ray_address, renderer=renderer, progress=progress,
-                       desc=f"sweep {spec.param}")
+                       desc=f"sweep {spec.param}", renderer_factory=worker_renderer)
     result = {"out": str(out), "failed": dict(sorted(report.failed.items())),
               "renders": sum(r["renders"] for r in report.results),
               "datasets": [value_dir(spec.param, v) for v in spec.values], "complete": False}
