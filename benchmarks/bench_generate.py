@@ -51,9 +51,12 @@ sys.path.insert(0, str(ROOT))
 #: (``render``) and of the job (``job``). ``today`` is the benchmark as committed before
 #: issue 24.
 SETTINGS: dict[str, dict] = {
-    "today": {"render": {"russian_roulette_depth": 5, "measure_denoised_noise": True}},
+    "today": {"render": {"russian_roulette_depth": 5, "measure_denoised_noise": True},
+              "even_split": True},
     "no-floor": {"render": {"russian_roulette_depth": 5, "measure_denoised_noise": False}},
     "new": {"render": {}},  # the committed defaults
+    # --workers before issue 24: every scene in a worker process made its own renderer
+    "per-scene-renderer": {"render": {}, "renderer_per_scene": True},
 }
 
 
@@ -277,11 +280,30 @@ def profile(args) -> int:
     return 0
 
 
+def even_split_plan(scene, width, height, spp, subframe_blur_px, max_subframes):
+    """``plan_subframes`` as it was before issue 24: the samples split evenly between
+    the sub-frames and parts (non-power-of-two counts: one call per binary digit)."""
+    import math
+
+    from synth.render_sampling import blur_px
+
+    blur = blur_px(scene, width, height)
+    k = max(1, math.ceil(blur / subframe_blur_px)) if blur > 0 else 1
+    k = min(k, max_subframes, max(1, spp // 2))
+    parts = 2 if spp >= 2 else 1
+    per = np.full(k * parts, spp // (k * parts), dtype=np.int64)
+    per[: spp - int(per.sum())] += 1
+    return k, per.reshape(k, parts).tolist(), blur
+
+
 def one_setting(args) -> int:
     """Child process of ``--compare``: one setting, JSON on stdout's last line."""
+    import synth.render
     from synth.generate import renderer_for
 
     spec = SETTINGS[args.setting]
+    if spec.get("even_split"):
+        synth.render.plan_subframes = even_split_plan
     render = dict(spec.get("render", {}))
     if args.floors:  # measure the denoised noise floor (as bench_render.py does)
         render["measure_denoised_noise"] = True
@@ -294,7 +316,19 @@ def one_setting(args) -> int:
     attach_denoised_floor(renderer)
     out = Path(tempfile.mkdtemp(prefix=f"bench_generate_{args.setting}_"))
     run_scenes(job, renderer, [args.first], out)  # warm-up (kernels)
-    res = run_scenes(job, renderer, range(args.first + 1, args.first + 1 + args.scenes), out)
+    scenes = range(args.first + 1, args.first + 1 + args.scenes)
+    if spec.get("renderer_per_scene"):
+        res = {"rows": []}
+        for i in scenes:
+            del renderer
+            c0, t0 = time.process_time(), time.perf_counter()
+            renderer = renderer_for(None, job.scene_config)
+            attach_denoised_floor(renderer)
+            row = run_scenes(job, renderer, [i], out)["rows"][0]
+            row["cpu_s"], row["wall_s"] = time.process_time() - c0, time.perf_counter() - t0
+            res["rows"].append(row)
+    else:
+        res = run_scenes(job, renderer, scenes, out)
     res["load"] = os.getloadavg()[0]
     print(json.dumps(res))
     return 0

@@ -86,6 +86,10 @@ labels:
 render:
   max_depth: 5                        # path length (4 bounces; 6 changes the mean < 0.05 %)
   denoise: true                       # Intel Open Image Denoise with albedo + normal
-  measure_denoised_noise: true        # denoise both parts too, to measure the residual
+  measure_denoised_noise: false       # denoise both parts too, to measure the residual
+                                      # (2 more denoiser passes; not written to meta files;
+                                      # benchmarks/bench_render.py measures it)
+  russian_roulette_depth: 2           # paths may end at random from this depth on (unbiased;
+                                      # 5 = never at max_depth 5; bench_generate.py)
   max_subframes: 16                   # motion blur: at most this many sub-frames
   subframe_blur_px: 1.0               # one sub-frame per this much image motion

@@ -152,10 +152,11 @@ class Renderer(RenderBackend):
     def __init__(self, variant_choice=None, *, max_depth: int = 5, denoise: bool = True,
                  measure_denoised_noise: bool = True, max_subframes: int = 16,
                  subframe_blur_px: float = 1.0, labels: Mapping | None = None,
-                 keep_aovs: bool = False):
+                 keep_aovs: bool = False, rr_depth: int = 5):
         from .variant import load_mitsuba
 
         self.max_depth = _check_int("render.max_depth", max_depth, 1, 64)
+        self.rr_depth = _check_int("render.rr_depth", rr_depth, 1, 64)
         self.max_subframes = _check_int("render.max_subframes", max_subframes, 1, 256)
         if isinstance(subframe_blur_px, bool) or not isinstance(subframe_blur_px, (int, float)) \
                 or not 0 < subframe_blur_px <= 1000:
@@ -187,7 +188,8 @@ class Renderer(RenderBackend):
         mi = self.mi
         # Colour: the plain path tracer (wrapping it in ``aov`` runs the path kernel twice
         # on Mitsuba 3.9.1); denoiser guides come from a separate, cheap first-hit pass.
-        self._integrator = mi.load_dict({"type": "path", "max_depth": self.max_depth})
+        self._integrator = mi.load_dict({"type": "path", "max_depth": self.max_depth,
+                                         "rr_depth": self.rr_depth})
         self._aux_integrator = mi.load_dict({"type": "aov", "aovs": "albedo:albedo,nn:sh_normal"})
         # Instance ids: the id scene is one merged mesh, so shape_index says "hit" and
         # prim_index (the triangle) maps to the object (one shape per object would cost
@@ -200,6 +202,8 @@ class Renderer(RenderBackend):
         r = dict(config.get("render", {}))
         kwargs = {k: r[k] for k in ("max_depth", "denoise", "measure_denoised_noise",
                                     "max_subframes", "subframe_blur_px") if k in r}
+        if "russian_roulette_depth" in r:
+            kwargs["rr_depth"] = r["russian_roulette_depth"]
         kwargs.update(overrides)
         return cls(variant_choice, labels=config.get("labels"), **kwargs)
 
@@ -531,6 +535,7 @@ class Renderer(RenderBackend):
             "width": width, "height": height, "seed": seed,
             "radiance_unit": RADIANCE_UNIT,
             "max_depth": self.max_depth,
+            "rr_depth": self.rr_depth,
             "subframes": k,
             "blur_px": round(blur, 3),
             "mitsuba_render_calls": passes["calls"],

@@ -39,16 +39,41 @@ def plan_subframes(scene, width: int, height: int, spp: int, subframe_blur_px: f
     """Sub-frames and samples: ``(K, [[n_a, n_b] per sub-frame], blur_px)``.
 
     K grows with the blur length (one sub-frame per ``subframe_blur_px``), capped by
-    ``max_subframes`` and by ``spp / 2``; the ``spp`` samples are split evenly between
-    the K sub-frames and their two parts (one part when ``spp`` is 1).
+    ``max_subframes`` and by ``spp / 2``; the ``spp`` samples are split between the two
+    parts (one part when ``spp`` is 1) and each part's samples between the K sub-frames
+    in power-of-two counts (:func:`power_of_two_split`), so that every sub-frame of a part
+    is one ``mi.render`` call (:func:`synth.determinism.spp_chunks`). Each sub-frame
+    weighs 1 / K in the image whatever its count.
     """
     blur = blur_px(scene, width, height)
     k = max(1, math.ceil(blur / subframe_blur_px)) if blur > 0 else 1
     k = min(k, max_subframes, max(1, spp // 2))
     parts = 2 if spp >= 2 else 1
-    per = np.full(k * parts, spp // (k * parts), dtype=np.int64)
-    per[: spp - int(per.sum())] += 1
-    return k, per.reshape(k, parts).tolist(), blur
+    per_part = [spp - spp // 2, spp // 2] if parts == 2 else [spp]
+    columns = [power_of_two_split(n, k) for n in per_part]
+    return k, [[col[i] for col in columns] for i in range(k)], blur
+
+
+def power_of_two_split(n: int, k: int) -> list[int]:
+    """``n`` samples as ``k`` counts that are powers of two where they can be (largest
+    first): the binary digits of ``n``, the largest halved until there are ``k``.
+
+    >>> power_of_two_split(16, 5), power_of_two_split(16, 1), power_of_two_split(12, 3)
+    ([4, 4, 4, 2, 2], [16], [4, 4, 4])
+    >>> power_of_two_split(7, 2)  # more binary digits than sub-frames: an even split
+    [4, 3]
+    """
+    pieces = [1 << b for b in reversed(range(n.bit_length())) if n >> b & 1]
+    if len(pieces) > k:
+        return [n // k + (1 if i < n % k else 0) for i in range(k)]
+    while len(pieces) < k:
+        pieces.sort(reverse=True)
+        if pieces[0] == 1:
+            break
+        big = pieces.pop(0)
+        pieces += [big // 2, big // 2]
+    pieces.sort(reverse=True)
+    return pieces + [0] * (k - len(pieces))
 
 
 def noise_floor(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None,

@@ -174,9 +174,10 @@ SCHEMA: dict[str, Any] = {
     "render": {
         "max_depth": _i(5, 1, 64),
         "denoise": _Spec("bool", True),
-        "measure_denoised_noise": _Spec("bool", True),
+        "measure_denoised_noise": _Spec("bool", False),
         "max_subframes": _i(16, 1, 256),
         "subframe_blur_px": _n(1.0, 0.05, 1000.0),
+        "russian_roulette_depth": _i(2, 1, 64),
     },
 }
 
