@@ -240,7 +240,6 @@ def profile(args) -> int:
     kernels = instrument(clock, renderer)
     out = Path(tempfile.mkdtemp(prefix="bench_generate_"))
     load0 = os.getloadavg()[0]
-    t0 = time.perf_counter()
     warm = run_scenes(job, renderer, [args.first], out, clock)["rows"][0]
     first_kernels = dict(kernels)
     print(f"bench_generate: benchmark settings (300 x 200, 32 spp, 4 captures per scene), "

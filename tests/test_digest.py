@@ -8,13 +8,11 @@ import json
 import shutil
 from pathlib import Path
 
-import numpy as np
 import pytest
+from test_generate import StandInRenderer
 
 from synth.cli import main
 from synth.generate import build_job, generate_dataset
-
-from test_generate import StandInRenderer
 
 
 @pytest.fixture(scope="module")

@@ -42,5 +42,5 @@ def test_sub_frame_counts_are_powers_of_two_and_sum_to_the_part():
         for k in range(1, n + 1):
             split = power_of_two_split(n, k)
             assert len(split) == k and sum(split) == n and min(split) >= 1
-            if bin(n).count("1") <= k:  # possible: every count a power of two
+            if n.bit_count() <= k:  # possible: every count a power of two
                 assert all(c & (c - 1) == 0 for c in split), (n, k, split)
