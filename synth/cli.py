@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "synth.commands.calibrate",
     "synth.commands.compare",
     "synth.commands.assets",
+    "synth.commands.verify",
 )
 
 

@@ -25,7 +25,7 @@ from rawsight_format.schema import ID_RE
 from ..errors import InputError
 from ..render.backend import RenderBackend
 from .captures import SceneTask, dataset_ids, make_scene
-from .item import Job, item_id, renderer_for
+from .item import Job, item_id, renderer_for, worker_renderer
 from .runner import import_ray, run_tasks
 from .writer import DatasetWriter
 
@@ -146,7 +146,7 @@ def generate_dataset(job: Job, out_dir: str | os.PathLike, n: int, *, workers: i
         renderer = renderer_for(None, job.scene_config)  # one renderer for all in-process items
     report = run_tasks(make_scene, tasks, [item_id(t.index) for t in tasks], workers=workers,
                        ray_address=ray_address, renderer=renderer, progress=progress,
-                       desc="generate")
+                       desc="generate", renderer_factory=worker_renderer)
     made = sorted(c for r in report.results for c in r["ids"])
     result = {"out": str(out), "made": made, "kept": kept,
               "failed": dict(sorted(report.failed.items())), "manifest": None,

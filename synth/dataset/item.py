@@ -50,7 +50,7 @@ from ..sensor.photosites import Photosites, parse_photosites, resolve_photosites
 from .writer import DatasetWriter
 
 __all__ = ["Capture", "Job", "build_job", "capture_item", "write_capture", "item_id",
-           "item_seed", "renderer_for", "limit_threads"]
+           "item_seed", "renderer_for", "limit_threads", "worker_renderer"]
 
 ID_DIGITS = 6
 # Seed streams of one item.
@@ -60,7 +60,7 @@ STREAM_SCENE, STREAM_EXPOSURE, STREAM_RENDER, STREAM_SENSOR = 0, 1, 2, 3
 DETERMINISTIC_STATS = ("variant", "mitsuba_version", "spp", "width", "height", "seed",
                        "radiance_unit", "subframes", "blur_px", "mitsuba_render_calls",
                        "denoised", "denoiser", "noise_floor", "nonfinite_pixels",
-                       "labels_convention", "significant_bits")
+                       "labels_convention", "significant_bits", "rr_depth", "max_depth")
 
 
 def item_id(index: int) -> str:
@@ -363,6 +363,20 @@ def renderer_for(renderer: RenderBackend | None = None,
     from ..render.renderer import Renderer
 
     return Renderer.from_config(scene_config or {})
+
+
+def worker_renderer(task) -> RenderBackend:
+    """The renderer a worker process makes for a batch of tasks (``task.threads`` Dr.Jit
+    threads; :func:`synth.dataset.runner.run_batch`)."""
+    limit_threads(task.threads)
+    return renderer_for(None, task.job.scene_config)
+
+
+def worker_renderer(task) -> RenderBackend:
+    """The renderer a worker process makes for a batch of tasks (``task.threads`` Dr.Jit
+    threads; :func:`synth.dataset.runner.run_batch`)."""
+    limit_threads(task.threads)
+    return renderer_for(None, task.job.scene_config)
 
 
 def limit_threads(threads: int | None) -> None:
