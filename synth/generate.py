@@ -323,7 +323,9 @@ def write_capture(job: Job, capture: Capture, writer: DatasetWriter, out_id: str
     isp = {"demosaic": "Malvar 2004 (colour-demosaicing)", "white_balance": "AsShotNeutral (D65)",
            "exposure_gain": sos_exposure_gain(profile.lens_transmission,
                                               job.exposure.meter_calibration_k),
-           "transfer": "sRGB, clipped"}
+           "transfer": "sRGB, clipped",
+           "highlights": "white balance and clip to the rendition's white before the demosaic, "
+                         "colour next to areas clipped in every channel blended to grey"}
     if job.rgb:
         rgb = render_srgb8(frame.mosaic, cfa_pattern="RGGB", black_level=frame.black_level,
                            white_level=frame.white_level, as_shot_neutral=profile.as_shot_neutral,
