@@ -196,3 +196,53 @@ def test_fit_is_clipping_aware_near_white():
     curve = fit_noise_curve(points, quadratic=False)
     assert curve.S == pytest.approx(s_true, rel=0.1)
     assert curve.O == pytest.approx(o_true, rel=0.3)
+
+
+# ------------------------------------------------- block selection on photo-like content
+
+
+def test_texture_and_bent_shading_are_not_smooth_but_noise_is():
+    """Fine texture (sparse strong dots: gravel, foliage) fails the MAD test, shading that
+    bends inside a block fails the flatness test; plain noise, even on a gradient, passes."""
+    rng = np.random.default_rng(5)
+    noise = 0.01 * rng.standard_normal((256, 256))
+    y, x = np.mgrid[0:256, 0:256]
+    plane = 0.2 + 0.0005 * x + noise  # gradient: smooth everywhere
+    plane[:, :64] += 0.1 * ((x[:, :64] % 5) == 0) * ((y[:, :64] % 5) == 0)  # sparse dots
+    plane[128:, 128:] += 0.08 * np.sin(2 * np.pi * y[128:, 128:] / 16.0)  # bends in a block
+    stats = block_stats(plane)
+    reasons = {k: v.reshape(16, 16) for k, v in stats.rejections().items()}
+    smooth = stats.smooth().reshape(16, 16)
+    assert reasons["texture"][:, :4].mean() > 0.8
+    assert reasons["not_flat"][8:, 8:].mean() + reasons["edge"][8:, 8:].mean() > 0.95
+    assert smooth[:8, 4:].mean() > 0.95
+    counts = stats.rejection_counts()
+    assert sum(counts.values()) + int(smooth.sum()) == 256
+
+
+def test_outlier_points_are_left_out_of_the_fit():
+    """Points of textured blocks far above the curve: dropped and refitted without."""
+    from synth.calibration.noise import NoisePoints, fit_without_outliers
+
+    x = np.linspace(0.02, 0.8, 30)
+    s_true, o_true = 2e-3, 4e-5
+    variance = s_true * x + o_true
+    variance[[5, 17, 26]] *= 8.0  # three points of texture
+    points = NoisePoints(x, variance, np.full(30, 20), 64)
+    curve, dropped = fit_without_outliers(points, quadratic=False)
+    assert sorted(dropped.x.tolist()) == sorted(x[[5, 17, 26]].tolist())
+    assert curve.S == pytest.approx(s_true, rel=0.02) and curve.O == pytest.approx(o_true, rel=0.1)
+    assert curve.residual < 0.01
+
+
+def test_summary_says_why_blocks_were_dropped(tmp_path):
+    paths = write_smooth_frames(tmp_path, load_profile("nikon-d3200"), (800,), size=(256, 384))
+    summary = calibrate(paths, tmp_path / "p.yaml")
+    blocks = summary["iso"]["800"]["blocks"]["G"]
+    dropped = blocks["dropped"]
+    assert set(dropped) == {"constant", "edge", "spike", "texture", "not_flat", "outlier_points"}
+    assert blocks["smooth"] + sum(v for k, v in dropped.items() if k != "outlier_points") \
+        == blocks["total"]
+    curve = summary["iso"]["800"]["curves"]["G"]
+    assert sum(curve["points"]["blocks"]) == curve["blocks"]
+    assert curve["blocks"] + dropped["outlier_points"] <= blocks["smooth"]

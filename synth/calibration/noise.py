@@ -12,15 +12,24 @@ texture); it is fitted and reported, never written into a profile.
    non-overlapping blocks of ``block x block`` coefficients: the block's level (mean of the
    approximation LL), the HH band's mean square (the noise; HH cancels any locally linear
    signal) and the LH / HL variances about their block means (edges and texture).
-2. A block is *smooth* when neither LH nor HL exceeds ``smooth_ratio`` x its HH (white noise
-   gives ratios near 1; for 64 coefficients ``F(63, 64) > 2`` has probability < 0.3 %) and
-   no single HH coefficient holds half their energy (a hot pixel, a decoding glitch).
+2. A block is *smooth* (:meth:`BlockStats.rejections` names the first test a block fails)
+   when neither LH nor HL exceeds ``smooth_ratio`` x its HH (``edge``: white noise gives
+   ratios near 1; for 64 coefficients ``F(63, 64) > 2`` has probability < 0.3 %), no single
+   HH coefficient holds half their energy (``spike``: a hot pixel, a decoding glitch), its
+   HH mean square is under :data:`TAIL_RATIO` x the robust (MAD) estimate of the same
+   coefficients (``texture``: fine texture and thin lines are heavy-tailed, noise is not),
+   and its LL is flat up to a plane within ``smooth_ratio`` x the noise (``not_flat``:
+   shading that bends, texture at the scale of the block). Photographs need all four;
+   test ramps pass them all.
 3. :func:`binned_points`: smooth blocks grouped by level (narrow groups where blocks are
    dense, at most ``1 / bins`` wide unless that leaves fewer than ``min_blocks``): level = mean of the blocks' levels, variance =
    median of their HH mean squares over the median of ``chi^2_k / k`` (``k`` coefficients).
 4. :func:`fit_noise_curve`: robust (soft-L1) weighted least squares of the points against
    the *clipped* model (mean and variance of a Gaussian censored at ``x_lo`` and 1,
-   :func:`clipped_moments`), so points near black and white count with their clipping.
+   :func:`clipped_moments`), so points near black and white count with their clipping;
+   each point's residual is scaled by its standard error, so it weighs as its blocks.
+5. :func:`fit_without_outliers`: points far above the first fit (texture that passed the
+   tests, pooled into one level) are left out and the curve refitted once.
 """
 
 from __future__ import annotations
@@ -36,8 +45,15 @@ SMOOTH_RATIO = 2.0
 #: A smooth block's largest squared HH coefficient holds at most this share of their sum
 #: (white noise: about 0.15 for 64 coefficients, 0.35 for 16).
 SPIKE_SHARE = 0.5
+#: A smooth block's HH mean square stays below this multiple of its MAD estimate
+#: (white noise, 64 coefficients: the ratio is 1 +- 0.3; texture and edges are heavy-tailed).
+TAIL_RATIO = 2.0
 #: Relative standard error of a median of chi^2_k / k over ``n`` blocks: ~1.2533 sqrt(2/(k n)).
 MEDIAN_EFFICIENCY = 1.2533
+#: A point this many standard errors above the first fit is refitted without (texture).
+OUTLIER_SE = 4.0
+#: Median of |N(0, 1)|: a MAD over this is the standard deviation.
+MAD_TO_SIGMA = 0.6745
 
 
 @dataclass
@@ -48,7 +64,11 @@ class BlockStats:
     variance estimate); ``lh``, ``hl``: variances of LH and HL about their block means;
     ``peak``: the largest squared HH coefficient's share of their sum (one hot pixel or
     decoding glitch in a flat block puts the same energy in every band, so the ratio test
-    alone would pass it). ``coefficients``: HH coefficients per block.
+    alone would pass it); ``hh_mad``: the HH variance from the median absolute coefficient
+    (``(median |HH| / 0.6745)^2``, blind to a few large coefficients: texture and edges
+    make ``hh`` exceed it); ``ll_curvature``: 4 x the variance of the block's LL about its
+    least-squares plane (a flat or linearly shaded block gives the noise variance, texture
+    and shading that bends more). ``coefficients``: HH coefficients per block.
     """
 
     level: np.ndarray
@@ -57,21 +77,63 @@ class BlockStats:
     hl: np.ndarray
     peak: np.ndarray
     coefficients: int
+    hh_mad: np.ndarray | None = None
+    ll_curvature: np.ndarray | None = None
+
+    def rejections(self, ratio: float = SMOOTH_RATIO) -> dict[str, np.ndarray]:
+        """Why blocks are not smooth: reason -> boolean mask, each block under its first
+        failing reason in this order (``constant``, ``edge``, ``spike``, ``texture``,
+        ``not_flat``)."""
+        hh_mad = self.hh if self.hh_mad is None else self.hh_mad
+        curvature = np.zeros_like(self.hh) if self.ll_curvature is None else self.ll_curvature
+        tests = {"constant": ~(self.hh > 0),
+                 "edge": (self.lh > ratio * self.hh) | (self.hl > ratio * self.hh),
+                 "spike": self.peak > SPIKE_SHARE,
+                 "texture": self.hh > TAIL_RATIO * hh_mad,
+                 "not_flat": curvature > ratio * self.hh}
+        out, taken = {}, np.zeros(len(self.hh), dtype=bool)
+        for reason, failed in tests.items():
+            out[reason] = failed & ~taken
+            taken |= failed
+        return out
 
     def smooth(self, ratio: float = SMOOTH_RATIO) -> np.ndarray:
-        """Boolean mask of the smooth, non-constant blocks without a lone spike."""
-        return ((self.hh > 0) & (self.lh <= ratio * self.hh) & (self.hl <= ratio * self.hh)
-                & (self.peak <= SPIKE_SHARE))
+        """Boolean mask of the blocks no test of :meth:`rejections` leaves out."""
+        rejected = np.zeros(len(self.hh), dtype=bool)
+        for failed in self.rejections(ratio).values():
+            rejected |= failed
+        return ~rejected
+
+    def rejection_counts(self, ratio: float = SMOOTH_RATIO) -> dict[str, int]:
+        """Reason -> number of blocks left out for it (see :meth:`rejections`)."""
+        return {k: int(v.sum()) for k, v in self.rejections(ratio).items()}
 
     @staticmethod
     def concatenate(parts: Sequence[BlockStats]) -> BlockStats:
         if not parts:
-            return BlockStats(*(np.zeros(0) for _ in range(5)), coefficients=0)
+            return BlockStats(*(np.zeros(0) for _ in range(5)), coefficients=0,
+                              hh_mad=np.zeros(0), ll_curvature=np.zeros(0))
         ks = {p.coefficients for p in parts}
         if len(ks) != 1:
             raise ValueError("block statistics of different block sizes cannot be pooled")
         cat = [np.concatenate([getattr(p, k) for p in parts]) for k in ("level", "hh", "lh", "hl", "peak")]
-        return BlockStats(*cat, coefficients=ks.pop())
+        optional = {}
+        for key in ("hh_mad", "ll_curvature"):
+            if all(getattr(p, key) is not None for p in parts):
+                optional[key] = np.concatenate([getattr(p, key) for p in parts])
+        return BlockStats(*cat, coefficients=ks.pop(), **optional)
+
+
+def plane_residual_variance(blocks_2d: np.ndarray) -> np.ndarray:
+    """``n x b x b`` blocks -> ``n`` variances about each block's least-squares plane
+    (``b^2 - 3`` degrees of freedom)."""
+    n, b, _ = blocks_2d.shape
+    yy, xx = np.mgrid[0:b, 0:b]
+    design = np.stack([np.ones(b * b), yy.ravel() - yy.mean(), xx.ravel() - xx.mean()], axis=1)
+    values = blocks_2d.reshape(n, b * b).T
+    coef, *_ = np.linalg.lstsq(design, values, rcond=None)
+    resid = values - design @ coef
+    return (resid * resid).sum(axis=0) / max(b * b - 3, 1)
 
 
 def block_stats(plane: np.ndarray, block: int = 8) -> BlockStats:
@@ -94,12 +156,16 @@ def block_stats(plane: np.ndarray, block: int = 8) -> BlockStats:
     def blocks(band: np.ndarray) -> np.ndarray:
         return band.reshape(nby, block, nbx, block).transpose(0, 2, 1, 3).reshape(nby * nbx, -1)
 
-    hh2 = blocks(hh) ** 2
+    hh_blocks = blocks(hh)
+    hh2 = hh_blocks ** 2
     total = hh2.sum(axis=1)
     peak = np.where(total > 0, hh2.max(axis=1) / np.maximum(total, 1e-300), 1.0)
+    hh_mad = (np.median(np.abs(hh_blocks), axis=1) / MAD_TO_SIGMA) ** 2
+    ll_blocks = blocks(ll).reshape(-1, block, block)
     return BlockStats(level=blocks(ll).mean(axis=1), hh=hh2.mean(axis=1),
                       lh=blocks(lh).var(axis=1), hl=blocks(hl).var(axis=1), peak=peak,
-                      coefficients=block * block)
+                      coefficients=block * block, hh_mad=hh_mad,
+                      ll_curvature=4.0 * plane_residual_variance(ll_blocks))
 
 
 def median_chi2_factor(k: int) -> float:
@@ -118,6 +184,10 @@ class NoisePoints:
 
     def __len__(self) -> int:
         return len(self.x)
+
+    def subset(self, mask: np.ndarray) -> NoisePoints:
+        """The points where ``mask`` is true."""
+        return NoisePoints(self.x[mask], self.variance[mask], self.blocks[mask], self.coefficients)
 
 
 def binned_points(stats: BlockStats, *, bins: int = 40, min_blocks: int = 8,
@@ -227,7 +297,8 @@ def clipped_variance_at(x: np.ndarray, params: Sequence[float], lo: float, hi: f
 class NoiseCurve:
     """A fitted noise-level function ``var = S x + O (+ P x^2)`` of one channel.
 
-    ``residual``: RMS relative deviation of the points from the fitted clipped model;
+    ``residual``: RMS relative deviation of the points from the fitted clipped model, each
+    point weighted by its blocks;
     ``blocks``: smooth blocks used; ``files``: files pooled; points for plots and reports.
     """
 
@@ -304,9 +375,29 @@ def fit_noise_curve(points: NoisePoints, *, lo: float = 0.0, hi: float = 1.0,
     s, o, p = params_of(result.x)
     model = clipped_variance_at(points.x, [s, o, p], lo, hi, step)
     rel = (points.variance - model) / np.maximum(model, 1e-30)
+    weights = points.blocks / points.blocks.sum()
     return NoiseCurve(S=float(s), O=float(o), P=float(p),
-                      residual=float(np.sqrt(np.mean(rel * rel))),
+                      residual=float(np.sqrt(np.sum(weights * rel * rel))),
                       blocks=int(points.blocks.sum()), files=int(files),
                       x_range=[float(points.x.min()), float(points.x.max())],
                       points={"x": points.x.tolist(), "variance": points.variance.tolist(),
                               "blocks": points.blocks.tolist()})
+
+
+def fit_without_outliers(points: NoisePoints, *, outlier_se: float = OUTLIER_SE, **kwargs
+                         ) -> tuple[NoiseCurve | None, NoisePoints]:
+    """:func:`fit_noise_curve`, then once more without the points more than ``outlier_se``
+    standard errors (and 25 %) above the fitted curve: texture the block tests let through
+    only ever adds variance. Returns the curve and the points it left out."""
+    curve = fit_noise_curve(points, **kwargs)
+    if curve is None:
+        return None, points.subset(np.zeros(len(points), dtype=bool))
+    model = clipped_variance_at(points.x, [curve.S, curve.O, curve.P], kwargs.get("lo", 0.0),
+                                kwargs.get("hi", 1.0), kwargs.get("step"))
+    se_rel = MEDIAN_EFFICIENCY * np.sqrt(2.0 / (points.coefficients * points.blocks))
+    z = np.log(np.maximum(points.variance, 1e-30) / np.maximum(model, 1e-30)) / se_rel
+    outlier = (z > outlier_se) & (points.variance > 1.25 * model)
+    if not outlier.any() or len(points) - int(outlier.sum()) < 3:
+        return curve, points.subset(np.zeros(len(points), dtype=bool))
+    refit = fit_noise_curve(points.subset(~outlier), **kwargs)
+    return refit, points.subset(outlier)

@@ -1,7 +1,10 @@
 """From raw files to per-ISO noise curves and the sensor model's parameters.
 
 :func:`iso_noise_curves` pools the smooth blocks of every file of one ISO, per channel
-(R, G, B; both green planes pool), and fits :func:`synth.calibration.noise.fit_noise_curve`.
+(R, G, B; both green planes pool), and fits :func:`synth.calibration.noise.fit_without_outliers`;
+``blocks`` of each ISO records per channel the blocks seen, kept, and dropped by reason
+(``edge``, ``spike``, ``texture``, ``not_flat``, ``constant``, and ``outlier_points``: the
+blocks of points left out of the fit).
 :func:`fit_sensor` turns the green curves into the model of :mod:`synth.sensor` (one
 photosite per raw value, as in a camera's own raw file):
 
@@ -30,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from .noise import BlockStats, NoiseCurve, binned_points, block_stats, fit_noise_curve
+from .noise import BlockStats, NoiseCurve, binned_points, block_stats, fit_without_outliers
 from .rawfile import CHANNELS, RawImage
 
 #: An ISO's curve needs this many smooth blocks and binned points ("enough smooth area").
@@ -51,10 +54,12 @@ class IsoCurves:
     curves: dict[str, NoiseCurve] = field(default_factory=dict)
     unreliable: dict[str, NoiseCurve] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
+    blocks: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         out = {"iso": self.iso, "files": len(self.files), "span": self.span,
                "curves": {c: v.to_dict() for c, v in self.curves.items()},
+               "blocks": {c: dict(v) for c, v in self.blocks.items()},
                "problems": list(self.problems)}
         if self.unreliable:
             out["unreliable"] = {c: v.to_dict() for c, v in self.unreliable.items()}
@@ -65,6 +70,23 @@ def image_block_stats(image: RawImage, block: int = 8) -> dict[int, BlockStats]:
     """Channel index -> pooled block statistics of the image's CFA planes."""
     return {c: BlockStats.concatenate([block_stats(p, block) for p in planes])
             for c, planes in image.planes().items()}
+
+
+def no_smooth_blocks_problem(image: RawImage, stats: dict[int, BlockStats]) -> str:
+    """One sentence: why an image has no smooth block (mostly black or constant data
+    points to a truncated file; otherwise the block tests' reasons)."""
+    counts: dict[str, int] = defaultdict(int)
+    for channel_stats in stats.values():
+        for reason, n in channel_stats.rejection_counts().items():
+            counts[reason] += n
+    total = sum(counts.values())
+    dark = float((image.mosaic <= image.black_level).mean())
+    if total == 0 or counts["constant"] > 0.5 * total:
+        return (f"{image.path}: no smooth blocks in its image data ({100 * dark:.1f} % of its "
+                f"raw values are at or below black; a truncated or blank file?); left out")
+    reasons = ", ".join(f"{n} {reason.replace('_', ' ')}" for reason, n in counts.items() if n)
+    return (f"{image.path}: no smooth blocks among its {total} ({reasons}: noise too low "
+            f"against the scene's texture, e.g. binned or processed data); left out")
 
 
 def iso_key(iso: float | None) -> float | None:
@@ -90,10 +112,7 @@ def iso_noise_curves(images: Iterable[RawImage], *, block: int = 8, min_blocks: 
             continue
         stats = image_block_stats(image, block)
         if not any(s.smooth().any() for s in stats.values()):
-            dark = float((image.mosaic <= image.black_level).mean())
-            problems.append(f"{image.path}: no smooth blocks in its image data ({100 * dark:.1f} % "
-                            f"of its raw values are at or below black; a truncated or blank "
-                            f"file?); left out")
+            problems.append(no_smooth_blocks_problem(image, stats))
             continue
         groups[iso].append((image, stats))
     out: dict[float, IsoCurves] = {}
@@ -106,13 +125,19 @@ def iso_noise_curves(images: Iterable[RawImage], *, block: int = 8, min_blocks: 
             pooled = BlockStats.concatenate([m[1][c] for m in members])
             smooth = int(pooled.smooth().sum())
             points = binned_points(pooled, min_blocks=min_blocks)
+            entry.blocks[letter] = {"total": len(pooled.hh), "smooth": smooth,
+                                    "dropped": pooled.rejection_counts(),
+                                    "points": len(points)}
             if smooth < MIN_SMOOTH_BLOCKS or len(points) < MIN_POINTS:
                 entry.problems.append(f"ISO {iso:g} {letter}: not enough smooth area ({smooth} "
                                       f"smooth blocks, {len(points)} points; need "
                                       f"{MIN_SMOOTH_BLOCKS} and {MIN_POINTS})")
                 continue
-            curve = fit_noise_curve(points, lo=lo, hi=1.0, step=1.0 / entry.span,
-                                    files=len(members), quadratic=quadratic)
+            curve, outliers = fit_without_outliers(points, lo=lo, hi=1.0, step=1.0 / entry.span,
+                                                   files=len(members), quadratic=quadratic)
+            entry.blocks[letter]["dropped"]["outlier_points"] = int(outliers.blocks.sum())
+            entry.blocks[letter]["outlier_points"] = {"x": outliers.x.tolist(),
+                                                      "blocks": outliers.blocks.tolist()}
             if curve is not None and curve.residual > MAX_RESIDUAL:
                 entry.unreliable[letter] = curve
                 entry.problems.append(
