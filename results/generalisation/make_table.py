@@ -1,0 +1,78 @@
+"""Write results/generalisation/table.csv and table.md from finished runs.
+
+Usage (from the repository root):
+    python results/generalisation/make_table.py NAME=RUN_DIR [NAME=RUN_DIR ...]
+
+Each RUN_DIR is a finished `detector train` folder that also holds `eval-train/metrics.json`
+and `eval-test/metrics.json` (`detector evaluate --checkpoint RUN/last.pt --data
+datasets/bench#train|#test --out RUN/eval-train|eval-test`), and optionally
+`eval-test-ema/metrics.json` (the same for `ema.pt`). Reads only those files and
+`metrics.csv`; a run without them is refused (no partial numbers).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import sys
+from pathlib import Path
+
+COLUMNS = ["lever", "test_map_50", "test_map_75", "test_map", "train_map_50", "gap",
+           "other_sensor_test_map_50", "train_minutes", "test_car_map_50",
+           "test_person_map_50", "test_bicycle_map_50", "ema_test_map_50", "run"]
+
+
+def row(name: str, run: Path) -> dict:
+    test = json.loads((run / "eval-test" / "metrics.json").read_text())
+    train = json.loads((run / "eval-train" / "metrics.json").read_text())
+    with open(run / "metrics.csv", newline="") as f:
+        epochs = list(csv.DictReader(f))
+    seconds = sum(float(e["seconds"]) - float(e.get("val_seconds") or 0) for e in epochs)
+    ema = run / "eval-test-ema" / "metrics.json"
+    per = test["per_class"]
+    return {
+        "lever": name, "test_map_50": test["overall"]["map_50"],
+        "test_map_75": test["overall"]["map_75"], "test_map": test["overall"]["map"],
+        "train_map_50": train["overall"]["map_50"],
+        "gap": train["overall"]["map_50"] - test["overall"]["map_50"],
+        "other_sensor_test_map_50": "",  # not measured yet (needs the AR0132 capture of the test scenes)
+        "train_minutes": seconds / 60,
+        **{f"test_{c}_map_50": per[c]["map_50"] for c in ("car", "person", "bicycle")},
+        "ema_test_map_50": json.loads(ema.read_text())["overall"]["map_50"] if ema.exists() else "",
+        "run": str(run),
+    }
+
+
+def fmt(v) -> str:
+    return f"{v:.4f}" if isinstance(v, float) else str(v)
+
+
+def main(argv: list[str]) -> int:
+    rows = []
+    for spec in argv:
+        name, _, path = spec.partition("=")
+        rows.append(row(name, Path(path)))
+    out = Path(__file__).resolve().parent
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: fmt(v) for k, v in r.items()})
+    (out / "table.csv").write_text(buf.getvalue())
+    head = ["lever", "test mAP@0.5", "@0.75", "@[.5:.95]", "train mAP@0.5", "gap",
+            "minutes", "car / person / bicycle", "EMA test mAP@0.5"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        lines.append("| " + " | ".join([
+            r["lever"], fmt(r["test_map_50"])[:5], fmt(r["test_map_75"])[:5], fmt(r["test_map"])[:5],
+            fmt(r["train_map_50"])[:5], fmt(r["gap"])[:5], f"{r['train_minutes']:.1f}",
+            " / ".join(f"{r[f'test_{c}_map_50']:.3f}" for c in ("car", "person", "bicycle")),
+            fmt(r["ema_test_map_50"])[:5]]) + " |")
+    (out / "table.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
