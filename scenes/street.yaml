@@ -2,7 +2,7 @@
 # Copy this file and edit it; no code changes needed. Units are in the key names.
 # A range is [min, max] (or one value); values are drawn uniformly, or log-uniformly where
 # noted. Bad values are rejected with the key, the value and the allowed range.
-# Sections other than objects/street/lighting/camera/labels/render (e.g. `exposure`, read
+# Sections other than objects/street/lighting/camera/labels/render/assets (e.g. `exposure`, read
 # by the sensor model) are passed through untouched.
 
 objects:
@@ -32,6 +32,20 @@ objects:
   placement_tries: 300            # rejection-sampling attempts per object
   in_view_margin: 0.05            # object centres at least this fraction inside the frame
   max_frame_fraction: 0.8         # target height <= this x frame height (length <= 1.25 x this x width)
+
+assets:
+  # Library models (the asset library, docs/assets.md; `synth assets install`) mixed with the
+  # procedural ones. A config WITHOUT this section is procedural only (every config written
+  # before the library, e.g. datasets/bench.yaml = rawsight-bench-v1, keeps its scenes byte
+  # for byte); with it, a machine without the library refuses the config (never another
+  # scene for the same seed). Every choice is drawn from the scene's seeded generator.
+  library_share:                # probability that one object of the slot is a library model
+    car: 0.7                    # 11 cars (sedans, small cars, an SUV, vans), at their own size
+    person: 0.6                 # pedestrians: 16 standing persons (they stand still); riders stay procedural
+    bicycle: 0.5                # parked bicycles (2); ridden ones stay procedural with their rider
+    prop: 0.6                   # a sidewalk box -> a bench, bin, hydrant, mailbox, railing, fence, planter, rock or cone
+    vegetation: 0.5             # a tree or bush -> a library tree or hedge
+  vehicles: [0, 2]              # library trucks, buses, motorbikes per scene (distractors, placed like cars)
 
 street:
   lanes: [2, 4]

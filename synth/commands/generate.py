@@ -63,6 +63,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def dataset_asset_line(job, out) -> str:
+    """One line: which assets the dataset's scenes use (procedural, or the library and
+    where its credits are)."""
+    if job.library is None:
+        return "assets: procedural only (the scene config has no assets section)"
+    from pathlib import Path
+
+    from ..library.credits import CREDITS_NAME
+
+    return (f"assets: library {job.library.manifest.package.name} "
+            f"{job.library.manifest.package.version} mixed with procedural ones "
+            f"(assets.library_share); credits in {Path(out) / CREDITS_NAME}")
+
+
 def run(args: argparse.Namespace) -> int:
     from ..dataset.generate import generate_dataset
 
@@ -73,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
                               force=args.force, progress=not args.quiet)
     made, kept, failed = report["made"], report["kept"], report["failed"]
     print(f"synth generate: {args.out}: {len(made)} made, {len(kept)} kept, {len(failed)} failed")
+    print(f"  {dataset_asset_line(job, args.out)}")
     if failed:
         for iid, why in failed.items():
             print(f"  {iid}: {why}", file=sys.stderr)

@@ -38,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..render.renderer import MAX_SIDE_PX, MAX_SPP, Renderer, write_render
     from ..render.variant import KNOWN_VARIANTS, choose_variant
+    from ..library.scenes import asset_line, scene_library
     from ..scene import load_scene_config, sample_scene
 
     # Validate everything before anything is written.
@@ -51,11 +52,13 @@ def run(args: argparse.Namespace) -> int:
     if args.out.exists() and not args.out.is_dir():
         raise InputError(f"--out {args.out} exists and is not a folder")
     config = load_scene_config(args.config)
+    library = scene_library(config, str(args.config or "scenes/street.yaml"))
     if args.variant is not None and args.variant not in KNOWN_VARIANTS:
         raise InputError(f"--variant {args.variant!r} is not a Mitsuba variant rawsight knows; "
                          f"choose one of {', '.join(KNOWN_VARIANTS)}")
     choice = choose_variant(override=args.variant) if args.variant else None
-    scene = sample_scene(config, np.random.default_rng(args.seed), seed=args.seed)
+    scene = sample_scene(config, np.random.default_rng(args.seed), seed=args.seed,
+                         library=library)
     overrides = {"denoise": False} if args.no_denoise else {}
     renderer = Renderer.from_config(config, choice, **overrides)
     result = renderer.render(scene, width=args.width, height=args.height, spp=args.spp,
@@ -78,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
           f"{args.width}x{args.height} at {s['spp']} spp on {s['variant']}")
     print(f"  labels: {counts['car']} car, {counts['person']} person, {counts['bicycle']} bicycle"
           f" ({sum(1 for lab in result.labels if lab['difficult'])} difficult)")
+    print(f"  {asset_line(scene)}")
     print(f"  noise floor (median per-pixel error): raw {pct(raw.get('median_rel_error'))}, "
           f"denoised {pct(den.get('median_rel_error'))}")
     print(f"  time: {s['seconds_total']:.2f} s ({s['seconds_render']:.2f} s in mi.render, "

@@ -23,6 +23,7 @@ from rawsight_format.jsonio import json_bytes, read_json, write_json
 from rawsight_format.schema import ID_RE
 
 from ..errors import InputError
+from ..library.credits import write_dataset_credits
 from ..render.backend import RenderBackend
 from .captures import SceneTask, dataset_ids, make_scene
 from .item import Job, item_id, renderer_for
@@ -153,6 +154,9 @@ def generate_dataset(job: Job, out_dir: str | os.PathLike, n: int, *, workers: i
               "timings": report.results}
     if report.failed:
         return result
+    if job.library is not None:  # a library config: credit every model its images show
+        write_dataset_credits(out, (writer.read_meta(i) or {} for i in ids),
+                              job.library.manifest)
     result["manifest"] = writer.finalize(ids, config=config, seed=job.seed,
                                          groups=[item_id(e[1]) for e in entries])
     (out / STATE_FILE).unlink(missing_ok=True)

@@ -32,6 +32,7 @@ from rawsight_format.jsonio import json_bytes
 from rawsight_format.version import rawsight_version
 
 from ..errors import InputError
+from ..library.scenes import SceneLibrary, scene_library
 from ..render.backend import RenderBackend, check_render_output
 from ..scene import Scene, load_scene_config, sample_scene, validate_config
 from ..sensor.dng import dng_identity
@@ -108,6 +109,9 @@ class Job:
     rgb: bool = True
     config_path: str | None = None
     captures_per_scene: int = 1
+    #: The asset library's models when the scene config asks for them (else None); not
+    #: part of :meth:`config` (the scene config's ``assets`` section says what was asked).
+    library: SceneLibrary | None = None
 
     def photosites(self) -> Photosites:
         """Photosites per output site (``area``: from the profile's resolution and the size)."""
@@ -169,7 +173,8 @@ def build_job(*, sensor: str = "nikon-d3200", config_path: str | os.PathLike | N
     cam["sensor_height_mm"] = round(profile.sensor_width_mm * height / width, 6)
     cfg["camera"] = cam
     cfg = validate_config(cfg, where)
-    return Job(profile=profile, scene_config=cfg, exposure=rule, width=width, height=height,
+    library = scene_library(cfg, where)  # refuses library configs without the library
+    return Job(library=library, profile=profile, scene_config=cfg, exposure=rule, width=width, height=height,
                spp=spp, seed=seed, photosites_averaged=photosites_averaged, rgb=rgb,
                config_path=None if config_path is None else os.fspath(config_path),
                captures_per_scene=captures_per_scene)
@@ -223,7 +228,8 @@ class Capture:
 def sample_item_scene(job: Job, index: int) -> tuple[int, Scene]:
     """Item ``index``'s seed and scene (seeded from ``item_seed(job.seed, index)``)."""
     seed = item_seed(job.seed, index)
-    return seed, sample_scene(job.scene_config, stream_rng(seed, STREAM_SCENE), seed=seed)
+    return seed, sample_scene(job.scene_config, stream_rng(seed, STREAM_SCENE), seed=seed,
+                              library=job.library)
 
 
 def capture_item(job: Job, index: int, renderer: RenderBackend, *, camera_changes: Mapping[str, Any] | None = None,
@@ -339,11 +345,20 @@ def write_capture(job: Job, capture: Capture, writer: DatasetWriter, out_id: str
         meta.update(extra_meta)
     return writer.write_item(out_id, mosaic=frame.mosaic, cfa_pattern="RGGB",
                              black_level=frame.black_level, white_level=frame.white_level,
-                             camera=settings.to_dict(), objects=capture.labels, meta=meta,
+                             camera=settings.to_dict(),
+                             objects=labels_with_asset_ids(capture.labels, capture.scene),
+                             meta=meta,
                              rgb=rgb, instances=capture.instances,
                              **dng_identity(profile), noise_profile=nprof,
                              color_matrix=profile.color_matrix,
                              as_shot_neutral=profile.as_shot_neutral)
+
+
+def labels_with_asset_ids(labels: Sequence[Mapping[str, Any]], scene: Scene) -> list[dict]:
+    """The renderer's labels, each library object's with its ``asset_id`` added."""
+    ids = {o.id: str(o.params["asset_id"]) for o in scene.objects if o.asset == "library"}
+    return [dict(lab, asset_id=ids[lab["id"]]) if lab.get("id") in ids else dict(lab)
+            for lab in labels]
 
 
 def raw_storage_record(frame: RawFrame, profile: SensorProfile) -> dict[str, Any]:

@@ -31,6 +31,7 @@ from rawsight_format.camera import CAMERA_KEYS, parse_camera_value
 from rawsight_format.jsonio import write_json
 
 from ..errors import InputError
+from ..library.credits import write_dataset_credits
 from ..render.backend import RenderBackend
 from ..sensor.model import SensorModel
 from .generate import STATE_FILE, check_output_folder, prepare_folder
@@ -261,6 +262,9 @@ def sweep(job: Job, spec: SweepSpec, out_dir: str | os.PathLike, scenes: int, *,
     if report.failed:
         return result
     for w, cfg in writers.values():
+        if job.library is not None:  # a library config: credit every model shown
+            write_dataset_credits(w.root, (w.read_meta(i) or {} for i in ids),
+                                  job.library.manifest)
         w.finalize(ids, config=cfg, seed=job.seed)
         (w.root / STATE_FILE).unlink(missing_ok=True)
     write_json(out / SWEEP_FILE, {"format": "rawsight-sweep", "format_version": 1,

@@ -47,7 +47,7 @@ def normalise_object(obj: Mapping[str, Any], width: int, height: int, where: str
 
     Input keys (``synth.render`` contract): ``id``, ``class``, ``box`` ``[x1, y1, x2, y2]``
     (pixel edges, x2/y2 exclusive), ``visible_pixels``, ``truncated``, ``occlusion``,
-    ``difficult``. The box is snapped outwards to whole pixels and clipped to the image.
+    ``difficult``, and ``asset_id`` for a library model (kept). The box is snapped outwards to whole pixels and clipped to the image.
     """
     cls = obj.get("class")
     if cls not in CATEGORY_IDS:
@@ -72,6 +72,8 @@ def normalise_object(obj: Mapping[str, Any], width: int, height: int, where: str
         "occlusion": round(occ_f, 6),
         "occluded": bool(occ) if isinstance(occ, bool) else occ_f > OCCLUDED_FRACTION,
         "difficult": bool(obj.get("difficult", False)),
+        # a library model's asset id (synth.library); absent for procedural objects
+        **({"asset_id": str(obj["asset_id"])} if obj.get("asset_id") else {}),
     }
 
 

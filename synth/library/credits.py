@@ -13,9 +13,12 @@ need no credit but are listed too (courtesy, and so a reader can trace every ass
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
+from pathlib import Path
 
-from .manifest import Manifest
+from rawsight_format.atomic import atomic_write_text
+
+from .manifest import Manifest, load_manifest
 
 
 def library_asset_ids(scene) -> list[str]:
@@ -44,3 +47,16 @@ def credits_text(manifest: Manifest, asset_ids: Iterable[str]) -> str:
         lines += ["## Public domain (CC0; credit not required)", ""]
         lines += [f"- `{s.id}`: {s.attribution}" for s in courtesy] + [""]
     return "\n".join(lines)
+
+
+CREDITS_NAME = "CREDITS.md"
+
+
+def write_dataset_credits(folder, metas: Iterable[Mapping], manifest: Manifest | None = None
+                          ) -> list[str]:
+    """Write ``folder/CREDITS.md`` (atomically) for the items whose ``meta/ID.json`` dicts
+    are ``metas``: the distinct ``scene.library_assets`` of all of them. Returns the ids."""
+    ids = sorted({str(a) for m in metas for a in (m.get("scene") or {}).get("library_assets", ())})
+    manifest = manifest if manifest is not None else load_manifest()
+    atomic_write_text(Path(folder) / CREDITS_NAME, credits_text(manifest, ids))
+    return ids

@@ -28,6 +28,14 @@ DEFAULT_CONFIG_PATH = Path(__file__).resolve().parents[2] / "scenes" / "street.y
 #: Top-level config sections this module validates; every other section (for example
 #: ``exposure``, owned by the sensor model) is passed through untouched.
 OWN_SECTIONS = ("objects", "street", "lighting", "camera", "labels", "render")
+#: Own sections that are validated only when present: a config without ``assets`` (every
+#: config written before the asset library, e.g. ``datasets/bench.yaml``) stays procedural
+#: and its validated form has no ``assets`` key, so its datasets keep their bytes.
+OPTIONAL_SECTIONS = ("assets",)
+#: Object slots a library model can fill (``assets.library_share``): the target classes
+#: (pedestrians and parked bicycles; riders and ridden bicycles stay procedural), sidewalk
+#: props (in place of a procedural box) and vegetation (in place of a tree or bush).
+LIBRARY_SLOTS = ("car", "person", "bicycle", "prop", "vegetation")
 
 
 def is_finite_number(x: Any) -> bool:
@@ -173,6 +181,12 @@ SCHEMA: dict[str, Any] = {
         "difficult_below_frame_fraction": _p(0.001),
         "difficult_above_occlusion": _p(0.85),
     },
+    "assets": {
+        "library_share": {slot: _p(share) for slot, share in (
+            ("car", 0.7), ("person", 0.6), ("bicycle", 0.5), ("prop", 0.6),
+            ("vegetation", 0.5))},
+        "vehicles": _ir([0, 2], 0, 10),
+    },
     "render": {
         "max_depth": _i(5, 1, 64),
         "denoise": _Spec("bool", True),
@@ -283,10 +297,13 @@ def validate_config(config: Mapping, source: str = "config") -> dict:
                          f"{type(config).__name__}")
     out: dict = {}
     for key, value in config.items():
-        if key not in OWN_SECTIONS:
+        if key not in OWN_SECTIONS + OPTIONAL_SECTIONS:
             out[key] = copy.deepcopy(value)
     for key in OWN_SECTIONS:
         out[key] = _validate_section(SCHEMA[key], config.get(key), source, key)
+    for key in OPTIONAL_SECTIONS:
+        if key in config:
+            out[key] = _validate_section(SCHEMA[key], config[key], source, key)
     lab = out["labels"]
     if lab["difficult_below_frame_fraction"] < lab["drop_below_frame_fraction"]:
         raise InputError(
@@ -295,6 +312,22 @@ def validate_config(config: Mapping, source: str = "config") -> dict:
             f"labels.drop_below_frame_fraction ({lab['drop_below_frame_fraction']})"
         )
     return out
+
+
+def library_requested(config: Mapping) -> bool:
+    """Whether a validated config asks for library models (an ``assets`` section with a
+    ``library_share`` above 0 or library vehicles); False for procedural configs.
+
+    >>> library_requested(validate_config({})), library_requested(validate_config({"assets": {}}))
+    (False, True)
+    >>> library_requested(validate_config({"assets": {"library_share": {s: 0 for s in
+    ...     LIBRARY_SLOTS}, "vehicles": 0}}))
+    False
+    """
+    assets = config.get("assets")
+    if not assets:
+        return False
+    return any(v > 0 for v in assets["library_share"].values()) or assets["vehicles"][1] > 0
 
 
 def load_scene_config(path: str | Path | None = None) -> dict:

@@ -26,7 +26,10 @@ import numpy as np
 
 from ..units import radiance_from_luminance
 from . import sky as skymod
+from ..errors import InputError
+from .config import library_requested
 from .data import CameraSpec, Lighting, Material, Pose, Scene, SceneObject, SpotLight, Street
+from .mix import LibraryModel, ModelSource, footprint_half_m, model_params, pick_model, prop_yaw_deg
 from .objects import (
     bicycle_materials,
     car_materials,
@@ -169,6 +172,8 @@ class _SceneBuilder:
     street: Street
     camera: CameraSpec
     placer: Placer
+    library: ModelSource | None = None
+    library_share: Mapping[str, float] = field(default_factory=dict)
     objects: list[SceneObject] = field(default_factory=list)
     spots: list[SpotLight] = field(default_factory=list)
     next_object_id: int = 1
@@ -190,6 +195,20 @@ class _SceneBuilder:
     def ground_y(self, x: float) -> float:
         """Ground height at ``x``: the curb's on the sidewalks, 0 on the road."""
         return self.curb_m if abs(x) > self.half_road_m else 0.0
+
+    def pick_model(self, slot: str) -> LibraryModel | None:
+        """A library model for the next object of ``slot``, or None (procedural)."""
+        return pick_model(self.rng, self.library_share, self.library, slot)
+
+    def library_object(self, model: LibraryModel, cls: str | None, spot, velocity=(0.0, 0.0, 0.0),
+                       lights: tuple | None = None, **extra) -> SceneObject:
+        """A placed library object (``spot`` = the placer's ``(x, y, z, yaw_deg)``), its
+        materials drawn from the generator."""
+        x, y, z, yaw = spot
+        assert self.library is not None
+        return SceneObject(self.new_id(), cls, "library", Pose((x, y, z), yaw), velocity,
+                           model_params(model, **extra),
+                           self.library.materials(model.asset_id, self.rng, lights))
 
     def random_z(self) -> float:
         return float(self.rng.uniform(self.z_min_m, self.z_max_m))
@@ -235,8 +254,11 @@ def _add_cars(build: _SceneBuilder, car_cfg: Mapping, lighting_cfg: Mapping, nig
     always, parked ones by ``parked_lights_on_fraction``)."""
     rng, street = build.rng, build.street
     for _ in range(count_in(rng, car_cfg["count"])):
-        style = choose_weighted(rng, car_cfg["styles"])
-        params = sample_car_shape(rng, style)
+        model = build.pick_model("car")
+        if model is None:
+            params = sample_car_shape(rng, choose_weighted(rng, car_cfg["styles"]))
+        else:
+            params = model_params(model, clearance_m=0.15)
         moving = rng.uniform() < car_cfg["moving_fraction"]
         length_m, width_m = params["length_m"], params["width_m"]
         if moving:
@@ -264,12 +286,47 @@ def _add_cars(build: _SceneBuilder, car_cfg: Mapping, lighting_cfg: Mapping, nig
         lights_on = night and (moving or rng.uniform() < lighting_cfg["parked_lights_on_fraction"])
         params["lights_on"] = bool(lights_on)
         speed_m_s = uniform_in(rng, car_cfg["speed_m_s"]) if moving else 0.0
-        car = SceneObject(build.new_id(), "car", "car", Pose((x, y, z), yaw),
-                          _velocity(speed_m_s, yaw), params,
-                          car_materials(rng, car_lights if lights_on else None))
+        lights = car_lights if lights_on else None
+        if model is None:
+            car = SceneObject(build.new_id(), "car", "car", Pose((x, y, z), yaw),
+                              _velocity(speed_m_s, yaw), params, car_materials(rng, lights))
+        else:
+            car = build.library_object(model, "car", spot, _velocity(speed_m_s, yaw), lights,
+                                       clearance_m=0.15, lights_on=bool(lights_on))
         build.objects.append(car)
         if lights_on:
             build.spots.extend(_headlights(rng, lighting_cfg, car))
+
+
+def _add_library_vehicles(build: _SceneBuilder, count: int, car_cfg: Mapping) -> None:
+    """Library trucks, buses and motorbikes (distractors): moving in a lane or parked at
+    the curb, as the cars are (their speeds, their distances)."""
+    rng, street = build.rng, build.street
+    models = build.library.models("vehicle") if build.library is not None else ()
+    for _ in range(count if models else 0):
+        model = models[int(rng.integers(len(models)))]
+        moving = rng.uniform() < car_cfg["moving_fraction"]
+        if moving:
+            lane = int(rng.integers(street.lanes))
+
+            def sample_xz(lane=lane):
+                return street.lane_centre_x(lane) + float(rng.normal(0.0, 0.15)), build.random_z()
+        else:
+            side = 1.0 if rng.uniform() < 0.5 else -1.0
+            lane = 0 if side < 0 else street.lanes - 1
+
+            def sample_xz(side=side):
+                gap_m = rng.uniform(0.15, 0.45)
+                return side * (build.half_road_m - model.width_m / 2 - gap_m), build.random_z()
+        heading_deg = 0.0 if street.lane_heading_sign(lane) > 0 else 180.0
+        spot = build.placer.place(sample_xz, model.length_m / 2 + 0.4, model.width_m / 2 + 0.2,
+                                  lambda: heading_deg + float(rng.normal(0.0, 1.5)),
+                                  model.height_m, lambda x: 0.0, car_cfg["distance_m"])
+        if spot is None:
+            continue
+        speed_m_s = uniform_in(rng, car_cfg["speed_m_s"]) if moving else 0.0
+        build.objects.append(build.library_object(model, None, spot,
+                                                  _velocity(speed_m_s, spot[3])))
 
 
 def _add_bicycles(build: _SceneBuilder, bicycle_cfg: Mapping, person_cfg: Mapping) -> None:
@@ -279,6 +336,7 @@ def _add_bicycles(build: _SceneBuilder, bicycle_cfg: Mapping, person_cfg: Mappin
     for _ in range(count_in(rng, bicycle_cfg["count"])):
         params = sample_bicycle_shape(rng)
         ridden = rng.uniform() < bicycle_cfg["ridden_fraction"]
+        model = None if ridden else build.pick_model("bicycle")  # riders ride procedural ones
         side = 1.0 if rng.uniform() < 0.5 else -1.0
         if ridden:
             heading_sign = street.lane_heading_sign(0 if side < 0 else street.lanes - 1)
@@ -294,10 +352,16 @@ def _add_bicycles(build: _SceneBuilder, bicycle_cfg: Mapping, person_cfg: Mappin
 
             def sample_yaw():
                 return float(rng.choice([0.0, 180.0, 90.0, -90.0])) + float(rng.normal(0.0, 10.0))
-        spot = build.placer.place(sample_xz, params["wheelbase_m"] / 2 + 0.45, 0.35, sample_yaw,
+        half_len_m, half_wid_m = params["wheelbase_m"] / 2 + 0.45, 0.35
+        if model is not None:
+            half_len_m, half_wid_m = model.length_m / 2 + 0.1, model.width_m / 2 + 0.1
+        spot = build.placer.place(sample_xz, half_len_m, half_wid_m, sample_yaw,
                                   1.1 if not ridden else 1.6, build.ground_y,
                                   bicycle_cfg["distance_m"])
         if spot is None:
+            continue
+        if model is not None:
+            build.objects.append(build.library_object(model, "bicycle", spot))
             continue
         x, y, z, yaw = spot
         speed_m_s = uniform_in(rng, bicycle_cfg["speed_m_s"]) if ridden else 0.0
@@ -319,10 +383,12 @@ def _add_pedestrians(build: _SceneBuilder, person_cfg: Mapping) -> None:
     """People on the sidewalks (mostly walking along the street) or crossing the road."""
     rng = build.rng
     for _ in range(count_in(rng, person_cfg["count"])):
-        height_m = uniform_in(rng, person_cfg["height_m"])
-        walking = rng.uniform() < person_cfg["walking_fraction"]
+        model = build.pick_model("person")  # library persons stand, at their own height
+        height_m = uniform_in(rng, person_cfg["height_m"]) if model is None else model.height_m
+        walking = rng.uniform() < person_cfg["walking_fraction"] and model is None
         crossing = rng.uniform() < person_cfg["crossing_fraction"]
-        params = sample_person_shape(rng, height_m, "walking" if walking else "standing")
+        params = sample_person_shape(rng, height_m, "walking" if walking else "standing") \
+            if model is None else None
         if crossing:
             def sample_xz():
                 return (float(rng.uniform(-build.half_road_m + 0.5, build.half_road_m - 0.5)),
@@ -339,9 +405,13 @@ def _add_pedestrians(build: _SceneBuilder, person_cfg: Mapping) -> None:
                 if rng.uniform() < 0.7:
                     return float(rng.choice([0.0, 180.0])) + float(rng.normal(0.0, 10.0))
                 return float(rng.uniform(-180.0, 180.0))
-        spot = build.placer.place(sample_xz, 0.35, 0.35, sample_yaw, height_m, build.ground_y,
+        half_m = 0.35 if model is None else max(0.3, model.width_m / 2, model.length_m / 2)
+        spot = build.placer.place(sample_xz, half_m, half_m, sample_yaw, height_m, build.ground_y,
                                   person_cfg["distance_m"])
         if spot is None:
+            continue
+        if model is not None:
+            build.objects.append(build.library_object(model, "person", spot))
             continue
         x, y, z, yaw = spot
         speed_m_s = uniform_in(rng, person_cfg["speed_m_s"]) if walking else 0.0
@@ -404,9 +474,29 @@ def _add_poles(build: _SceneBuilder, count: int, sample_xz) -> None:
                                          params=params, materials={"pole": pole, "sign": sign}))
 
 
+def _add_library_prop(build: _SceneBuilder, model: LibraryModel, sample_xz) -> None:
+    """A library street prop (bench, bin, hydrant, railing, ...) on a sidewalk."""
+    rng, last_x = build.rng, [0.0]
+
+    def sample_xz_noting_side():
+        last_x[0], z = sample_xz()
+        return last_x[0], z
+
+    half_len_m, half_wid_m = footprint_half_m(model)
+    spot = build.placer.place(sample_xz_noting_side, half_len_m + 0.1, half_wid_m + 0.1,
+                              lambda: prop_yaw_deg(rng, model, 1.0 if last_x[0] > 0 else -1.0),
+                              model.height_m, build.ground_y, [1.0, 100.0])
+    if spot is not None:
+        build.objects.append(build.library_object(model, None, spot))
+
+
 def _add_boxes(build: _SceneBuilder, count: int, sample_xz) -> None:
     rng = build.rng
     for _ in range(count):
+        model = build.pick_model("prop")
+        if model is not None:
+            _add_library_prop(build, model, sample_xz)
+            continue
         shape = "cylinder" if rng.uniform() < 0.4 else "box"
         size_m = [float(rng.uniform(0.4, 1.2)), float(rng.uniform(0.5, 1.4)),
                   float(rng.uniform(0.4, 1.2))]
@@ -426,6 +516,15 @@ def _add_boxes(build: _SceneBuilder, count: int, sample_xz) -> None:
 def _add_vegetation(build: _SceneBuilder, count: int, sample_xz) -> None:
     rng = build.rng
     for _ in range(count):
+        model = build.pick_model("vegetation")
+        if model is not None:
+            half_m = max(footprint_half_m(model))
+            spot = build.placer.place(sample_xz, half_m, half_m,
+                                      lambda: float(rng.uniform(-180, 180)), model.height_m,
+                                      build.ground_y, [2.0, 120.0])
+            if spot is not None:
+                build.objects.append(build.library_object(model, None, spot))
+            continue
         tree = rng.uniform() < 0.5
         radius_m = float(rng.uniform(1.2, 2.8) if tree else rng.uniform(0.4, 1.1))
         params = {"tree": bool(tree), "radius_m": radius_m,
@@ -532,16 +631,25 @@ def _lamps_on(sun_and_sky: Mapping, lighting_cfg: Mapping) -> bool:
         < lighting_cfg["lamps_on_below_lux"])
 
 
-def sample_scene(config: Mapping, rng: np.random.Generator, *, seed: int | None = None) -> Scene:
+def sample_scene(config: Mapping, rng: np.random.Generator, *, seed: int | None = None,
+                 library: ModelSource | None = None) -> Scene:
     """Sample one street scene from a validated config (see
     :func:`synth.scene.config.load_scene_config`).
 
     Every random choice comes from ``rng`` in a fixed order. ``seed`` is only recorded
     (``Scene.seed``; the CLI passes the seed it made ``rng`` from); when None an integer
-    is drawn from ``rng`` so every scene carries a render seed.
+    is drawn from ``rng`` so every scene carries a render seed. ``library``: the asset
+    library's models (:func:`synth.library.scenes.scene_library`), needed when the config
+    asks for library objects (its ``assets`` section; :mod:`synth.scene.mix`), else
+    :class:`InputError` (a scene never silently falls back to other objects).
     """
     if not isinstance(rng, np.random.Generator):
         raise TypeError("rng must be a numpy.random.Generator")
+    wants_library = library_requested(config)
+    if wants_library and library is None:
+        raise InputError("the scene config asks for library objects (assets.library_share, "
+                         "assets.vehicles) but no asset library was given; "
+                         "see synth.library.scenes.scene_library")
     if seed is None:
         seed = int(rng.integers(0, 2**31 - 1))
     objects_cfg, street_cfg, lighting_cfg, camera_cfg = (
@@ -551,7 +659,8 @@ def sample_scene(config: Mapping, rng: np.random.Generator, *, seed: int | None 
     camera = _sample_camera(rng, camera_cfg, street)
     placer = Placer(camera, int(objects_cfg["placement_tries"]),
                     float(objects_cfg["in_view_margin"]), float(objects_cfg["max_frame_fraction"]))
-    build = _SceneBuilder(rng, street, camera, placer)
+    build = _SceneBuilder(rng, street, camera, placer, library if wants_library else None,
+                          dict(config["assets"]["library_share"]) if wants_library else {})
     lamps_on = _lamps_on(sun_and_sky, lighting_cfg)
     night = sun_and_sky["kind"] == "night" or lamps_on
     # Luminance of car lamps and lit windows: one value per scene (cd/m^2), so that the
@@ -566,6 +675,9 @@ def sample_scene(config: Mapping, rng: np.random.Generator, *, seed: int | None 
         float(rng.uniform(5.0, 40.0)), (1.0, 0.85, 0.6)))
 
     _add_cars(build, objects_cfg["car"], lighting_cfg, night, car_lights)
+    if wants_library:
+        _add_library_vehicles(build, count_in(rng, config["assets"]["vehicles"]),
+                              objects_cfg["car"])
     _add_bicycles(build, objects_cfg["bicycle"], objects_cfg["person"])
     _add_pedestrians(build, objects_cfg["person"])
     lamp_lux = _add_street_lamps(build, lighting_cfg, lamps_on)
