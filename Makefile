@@ -70,10 +70,14 @@ DEMO_GEN ?= --n 16 --captures-per-scene 2 --width 300 --height 200 --spp 16 --se
 DEMO_TRAIN ?= --model raw-cam --preset cpu-small --epochs 4 --warmup-iters 8 --seed 0 \
 	--device auto
 
+# scenes/street.yaml mixes in library models; without the asset library, procedural scenes.
+DEMO_CONFIG = $$($(VENV)/bin/synth assets status | grep -q '^library' || \
+	echo --config scenes/street-procedural.yaml)
+
 demo: setup
 	$(VENV)/bin/synth doctor
-	$(VENV)/bin/synth render --seed 0 --out $(DEMO)-render --width 300 --height 200 --spp 16
-	$(VENV)/bin/synth generate --out $(DEMO) $(DEMO_GEN)
+	$(VENV)/bin/synth render --seed 0 --out $(DEMO)-render --width 300 --height 200 --spp 16 $(DEMO_CONFIG)
+	$(VENV)/bin/synth generate --out $(DEMO) $(DEMO_GEN) $(DEMO_CONFIG)
 	$(VENV)/bin/detector stats $(DEMO)
 	$(VENV)/bin/detector train --data $(DEMO)#train --val $(DEMO)#test --out $(DEMO_RUN) \
 	    $(DEMO_TRAIN) $$(test -f $(DEMO_RUN)/last.pt && echo --resume)
