@@ -143,7 +143,7 @@ def test_library_objects_stand_on_the_ground_at_their_size_where_they_belong(lib
         curb = scene.street.curb_height_m
         for o in (o for o in scene.objects if o.asset == "library"):
             spec = library.manifest.asset(o.params["asset_id"])
-            x, y, z = o.pose.position_m
+            x, y, _ = o.pose.position_m
             v = np.concatenate([m[0] for m in assets.object_mesh(o).values()])
             ground = curb if abs(x) > half_road else 0.0
             assert y == ground and abs(v[:, 1].min() - ground) < 1e-5, (o.id, spec.id)

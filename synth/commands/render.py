@@ -36,9 +36,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from ..library.scenes import asset_line, scene_library
     from ..render.renderer import MAX_SIDE_PX, MAX_SPP, Renderer, write_render
     from ..render.variant import KNOWN_VARIANTS, choose_variant
-    from ..library.scenes import asset_line, scene_library
     from ..scene import load_scene_config, sample_scene
 
     # Validate everything before anything is written.

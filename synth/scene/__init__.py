@@ -7,7 +7,9 @@
   reads;
 - :mod:`synth.scene.sampler`: :func:`sample_scene`, which draws a scene from a config with
   ONE seeded ``numpy.random.Generator`` (helped by :mod:`synth.scene.objects`, each
-  object's shape and materials, and :mod:`synth.scene.placement`, where objects stand).
+  object's shape and materials, :mod:`synth.scene.placement`, where objects stand,
+  :mod:`synth.scene.builder` and :mod:`synth.scene.distractors`, and
+  :mod:`synth.scene.mix`, the mix of library models and procedural objects per slot).
 
 This package re-exports their public names, so ``from synth.scene import Scene,
 sample_scene`` works.

@@ -20,22 +20,22 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
 from ..units import radiance_from_luminance
 from . import sky as skymod
-from ..errors import InputError
+from .builder import SceneBuilder, velocity_m_s
 from .config import library_requested
 from .data import CameraSpec, Lighting, Material, Pose, Scene, SceneObject, SpotLight, Street
-from .mix import LibraryModel, ModelSource, footprint_half_m, model_params, pick_model, prop_yaw_deg
+from .distractors import add_buildings, add_sidewalk_distractors, add_street_lamps
+from .mix import ModelSource, model_params
 from .objects import (
     bicycle_materials,
     car_materials,
     choose_weighted,
     count_in,
-    hsv_color,
     jitter_color,
     person_materials,
     sample_bicycle_shape,
@@ -45,11 +45,6 @@ from .objects import (
     uniform_in,
 )
 from .placement import Placer
-
-#: Street lamps are placed only within this distance along the street from the camera (m).
-LAMP_RANGE_M = 150.0
-#: Objects are placed within this distance along the street from the camera (m).
-PLACEMENT_RANGE_M = 200.0
 
 
 # --------------------------------------------------------------------------- street, sky, camera
@@ -163,69 +158,6 @@ def _sample_camera(rng: np.random.Generator, camera_cfg: Mapping, street: Street
 
 
 # --------------------------------------------------------------------------- objects
-@dataclass
-class _SceneBuilder:
-    """What the object samplers share: the generator, street, camera and placer, the
-    objects and spot lights so far and the next instance id (1-based)."""
-
-    rng: np.random.Generator
-    street: Street
-    camera: CameraSpec
-    placer: Placer
-    library: ModelSource | None = None
-    library_share: Mapping[str, float] = field(default_factory=dict)
-    objects: list[SceneObject] = field(default_factory=list)
-    spots: list[SpotLight] = field(default_factory=list)
-    next_object_id: int = 1
-
-    def __post_init__(self):
-        self.half_road_m = self.street.road_width_m / 2
-        self.curb_m = self.street.curb_height_m
-        self.camera_position = np.asarray(self.camera.position_m)
-        street, camera_z = self.street, self.camera_position[2]
-        self.z_min_m = max(street.z_start_m + 5.0, camera_z - PLACEMENT_RANGE_M)
-        self.z_max_m = min(street.z_start_m + street.length_m - 5.0,
-                           camera_z + PLACEMENT_RANGE_M)
-
-    def new_id(self) -> int:
-        object_id = self.next_object_id
-        self.next_object_id += 1
-        return object_id
-
-    def ground_y(self, x: float) -> float:
-        """Ground height at ``x``: the curb's on the sidewalks, 0 on the road."""
-        return self.curb_m if abs(x) > self.half_road_m else 0.0
-
-    def pick_model(self, slot: str) -> LibraryModel | None:
-        """A library model for the next object of ``slot``, or None (procedural)."""
-        return pick_model(self.rng, self.library_share, self.library, slot)
-
-    def library_object(self, model: LibraryModel, cls: str | None, spot, velocity=(0.0, 0.0, 0.0),
-                       lights: tuple | None = None, **extra) -> SceneObject:
-        """A placed library object (``spot`` = the placer's ``(x, y, z, yaw_deg)``), its
-        materials drawn from the generator."""
-        x, y, z, yaw = spot
-        assert self.library is not None
-        return SceneObject(self.new_id(), cls, "library", Pose((x, y, z), yaw), velocity,
-                           model_params(model, **extra),
-                           self.library.materials(model.asset_id, self.rng, lights))
-
-    def random_z(self) -> float:
-        return float(self.rng.uniform(self.z_min_m, self.z_max_m))
-
-    def sidewalk_x(self, side: float, inset_m: float, far_inset_m: float,
-                   min_width_m: float) -> float:
-        """An ``x`` on the sidewalk of ``side`` (+1 / -1), between ``inset_m`` from the
-        curb and ``far_inset_m`` from the sidewalk's outer edge."""
-        span_m = max(min_width_m, self.street.sidewalk_width_m - far_inset_m)
-        return side * (self.half_road_m + self.rng.uniform(inset_m, span_m))
-
-
-def _velocity(speed_m_s: float, yaw_deg: float) -> tuple[float, float, float]:
-    heading_rad = math.radians(yaw_deg)
-    return (speed_m_s * math.sin(heading_rad), 0.0, speed_m_s * math.cos(heading_rad))
-
-
 def _headlights(rng: np.random.Generator, lighting_cfg: Mapping, car: SceneObject
                 ) -> list[SpotLight]:
     """The two headlights of a car with its lights on (4 degrees below the horizon)."""
@@ -248,7 +180,7 @@ def _headlights(rng: np.random.Generator, lighting_cfg: Mapping, car: SceneObjec
     return lights
 
 
-def _add_cars(build: _SceneBuilder, car_cfg: Mapping, lighting_cfg: Mapping, night: bool,
+def _add_cars(build: SceneBuilder, car_cfg: Mapping, lighting_cfg: Mapping, night: bool,
               car_lights: tuple) -> None:
     """Moving cars in a lane, parked cars at the curb; lights on at night (moving cars
     always, parked ones by ``parked_lights_on_fraction``)."""
@@ -289,16 +221,16 @@ def _add_cars(build: _SceneBuilder, car_cfg: Mapping, lighting_cfg: Mapping, nig
         lights = car_lights if lights_on else None
         if model is None:
             car = SceneObject(build.new_id(), "car", "car", Pose((x, y, z), yaw),
-                              _velocity(speed_m_s, yaw), params, car_materials(rng, lights))
+                              velocity_m_s(speed_m_s, yaw), params, car_materials(rng, lights))
         else:
-            car = build.library_object(model, "car", spot, _velocity(speed_m_s, yaw), lights,
+            car = build.library_object(model, "car", spot, velocity_m_s(speed_m_s, yaw), lights,
                                        clearance_m=0.15, lights_on=bool(lights_on))
         build.objects.append(car)
         if lights_on:
             build.spots.extend(_headlights(rng, lighting_cfg, car))
 
 
-def _add_library_vehicles(build: _SceneBuilder, count: int, car_cfg: Mapping) -> None:
+def _add_library_vehicles(build: SceneBuilder, count: int, car_cfg: Mapping) -> None:
     """Library trucks, buses and motorbikes (distractors): moving in a lane or parked at
     the curb, as the cars are (their speeds, their distances)."""
     rng, street = build.rng, build.street
@@ -315,21 +247,22 @@ def _add_library_vehicles(build: _SceneBuilder, count: int, car_cfg: Mapping) ->
             side = 1.0 if rng.uniform() < 0.5 else -1.0
             lane = 0 if side < 0 else street.lanes - 1
 
-            def sample_xz(side=side):
+            def sample_xz(side=side, width_m=model.width_m):
                 gap_m = rng.uniform(0.15, 0.45)
-                return side * (build.half_road_m - model.width_m / 2 - gap_m), build.random_z()
+                return side * (build.half_road_m - width_m / 2 - gap_m), build.random_z()
         heading_deg = 0.0 if street.lane_heading_sign(lane) > 0 else 180.0
         spot = build.placer.place(sample_xz, model.length_m / 2 + 0.4, model.width_m / 2 + 0.2,
-                                  lambda: heading_deg + float(rng.normal(0.0, 1.5)),
+                                  lambda heading_deg=heading_deg:
+                                  heading_deg + float(rng.normal(0.0, 1.5)),
                                   model.height_m, lambda x: 0.0, car_cfg["distance_m"])
         if spot is None:
             continue
         speed_m_s = uniform_in(rng, car_cfg["speed_m_s"]) if moving else 0.0
         build.objects.append(build.library_object(model, None, spot,
-                                                  _velocity(speed_m_s, spot[3])))
+                                                  velocity_m_s(speed_m_s, spot[3])))
 
 
-def _add_bicycles(build: _SceneBuilder, bicycle_cfg: Mapping, person_cfg: Mapping) -> None:
+def _add_bicycles(build: SceneBuilder, bicycle_cfg: Mapping, person_cfg: Mapping) -> None:
     """Ridden bicycles near the curb (each with a rider, the next id) and parked ones on
     the sidewalks; placed before pedestrians so that the lanes stay free for them."""
     rng, street = build.rng, build.street
@@ -365,7 +298,7 @@ def _add_bicycles(build: _SceneBuilder, bicycle_cfg: Mapping, person_cfg: Mappin
             continue
         x, y, z, yaw = spot
         speed_m_s = uniform_in(rng, bicycle_cfg["speed_m_s"]) if ridden else 0.0
-        velocity = _velocity(speed_m_s, yaw)
+        velocity = velocity_m_s(speed_m_s, yaw)
         bicycle_id = build.new_id()
         build.objects.append(SceneObject(bicycle_id, "bicycle", "bicycle", Pose((x, y, z), yaw),
                                          velocity, params, bicycle_materials(rng)))
@@ -379,7 +312,7 @@ def _add_bicycles(build: _SceneBuilder, bicycle_cfg: Mapping, person_cfg: Mappin
                                              person_materials(rng), rides=bicycle_id))
 
 
-def _add_pedestrians(build: _SceneBuilder, person_cfg: Mapping) -> None:
+def _add_pedestrians(build: SceneBuilder, person_cfg: Mapping) -> None:
     """People on the sidewalks (mostly walking along the street) or crossing the road."""
     rng = build.rng
     for _ in range(count_in(rng, person_cfg["count"])):
@@ -416,191 +349,11 @@ def _add_pedestrians(build: _SceneBuilder, person_cfg: Mapping) -> None:
         x, y, z, yaw = spot
         speed_m_s = uniform_in(rng, person_cfg["speed_m_s"]) if walking else 0.0
         build.objects.append(SceneObject(build.new_id(), "person", "person", Pose((x, y, z), yaw),
-                                         _velocity(speed_m_s, yaw), params,
+                                         velocity_m_s(speed_m_s, yaw), params,
                                          person_materials(rng)))
 
 
-def _add_street_lamps(build: _SceneBuilder, lighting_cfg: Mapping, lamps_on: bool
-                      ) -> float | None:
-    """A row of street lamps on each curb (distractors; emitting when ``lamps_on``).
-    Returns the illuminance below a lamp (lux) when they are on, else None."""
-    rng = build.rng
-    spacing_m = uniform_in(rng, lighting_cfg["lamp_spacing_m"])
-    lamp_height_m = uniform_in(rng, lighting_cfg["lamp_height_m"])
-    lamp_cd = uniform_in(rng, lighting_cfg["lamp_intensity_cd"], log=True)
-    lamp_colour = (1.0, 0.93, 0.82) if rng.uniform() < 0.6 else (1.0, 0.68, 0.32)  # LED / sodium
-    head_area_m2 = 0.55 * 0.22
-    lamp_emission = tuple(float(v) for v in radiance_from_luminance(lamp_cd / head_area_m2,
-                                                                    lamp_colour))
-    for side in (-1.0, 1.0):
-        first_z_m = float(rng.uniform(0.0, spacing_m))
-        arm_m = float(rng.uniform(1.0, 2.2))
-        for k in range(int((build.z_max_m - build.z_min_m) / spacing_m) + 1):
-            z = build.z_min_m + first_z_m + k * spacing_m
-            if z > build.z_max_m or abs(z - build.camera_position[2]) > LAMP_RANGE_M:
-                continue
-            x = side * (build.half_road_m + 0.45)
-            if not build.placer.reserve(x, z, 0.3, 0.3, 0.0):
-                continue
-            lens = Material("lamp", (0.8, 0.8, 0.75), lamp_emission) if lamps_on \
-                else Material("plastic", (0.7, 0.7, 0.68))
-            build.objects.append(SceneObject(
-                build.new_id(), None, "street_lamp",
-                Pose((x, build.curb_m, z), 90.0 if side < 0 else -90.0),
-                params={"height_m": lamp_height_m, "arm_m": arm_m, "radius_m": 0.07,
-                        "head_size_m": [0.55, 0.12, 0.22]},
-                materials={"pole": Material("metal", (0.32, 0.33, 0.34)),
-                           "head": Material("plastic", (0.25, 0.25, 0.26)),
-                           "lens": lens}))
-    return lamp_cd / lamp_height_m ** 2 if lamps_on else None
-
-
-def _add_poles(build: _SceneBuilder, count: int, sample_xz) -> None:
-    rng = build.rng
-    for _ in range(count):
-        params = {"height_m": float(rng.uniform(2.2, 4.0)),
-                  "radius_m": float(rng.uniform(0.03, 0.08)),
-                  "sign": bool(rng.uniform() < 0.6),
-                  "sign_size_m": [float(rng.uniform(0.4, 0.8)), float(rng.uniform(0.4, 0.8))]}
-        spot = build.placer.place(sample_xz, 0.25, 0.25, lambda: float(rng.uniform(-180, 180)),
-                                  params["height_m"], build.ground_y, [1.0, 120.0])
-        if spot is None:
-            continue
-        x, y, z, yaw = spot
-        pole = Material("metal", jitter_color(rng, (0.35, 0.36, 0.37), 0.2))
-        sign = Material("plastic", hsv_color(rng.uniform(), rng.uniform(0.3, 1.0),
-                                             rng.uniform(0.4, 0.95)))
-        build.objects.append(SceneObject(build.new_id(), None, "pole", Pose((x, y, z), yaw),
-                                         params=params, materials={"pole": pole, "sign": sign}))
-
-
-def _add_library_prop(build: _SceneBuilder, model: LibraryModel, sample_xz) -> None:
-    """A library street prop (bench, bin, hydrant, railing, ...) on a sidewalk."""
-    rng, last_x = build.rng, [0.0]
-
-    def sample_xz_noting_side():
-        last_x[0], z = sample_xz()
-        return last_x[0], z
-
-    half_len_m, half_wid_m = footprint_half_m(model)
-    spot = build.placer.place(sample_xz_noting_side, half_len_m + 0.1, half_wid_m + 0.1,
-                              lambda: prop_yaw_deg(rng, model, 1.0 if last_x[0] > 0 else -1.0),
-                              model.height_m, build.ground_y, [1.0, 100.0])
-    if spot is not None:
-        build.objects.append(build.library_object(model, None, spot))
-
-
-def _add_boxes(build: _SceneBuilder, count: int, sample_xz) -> None:
-    rng = build.rng
-    for _ in range(count):
-        model = build.pick_model("prop")
-        if model is not None:
-            _add_library_prop(build, model, sample_xz)
-            continue
-        shape = "cylinder" if rng.uniform() < 0.4 else "box"
-        size_m = [float(rng.uniform(0.4, 1.2)), float(rng.uniform(0.5, 1.4)),
-                  float(rng.uniform(0.4, 1.2))]
-        spot = build.placer.place(sample_xz, size_m[2] / 2 + 0.1, size_m[0] / 2 + 0.1,
-                                  lambda: float(rng.uniform(-180, 180)), size_m[1],
-                                  build.ground_y, [1.0, 100.0])
-        if spot is None:
-            continue
-        x, y, z, yaw = spot
-        colour = hsv_color(rng.uniform(), rng.uniform(0.0, 0.8), rng.uniform(0.15, 0.8))
-        surface = Material("plastic" if rng.uniform() < 0.5 else "matte", colour)
-        build.objects.append(SceneObject(build.new_id(), None, "box", Pose((x, y, z), yaw),
-                                         params={"size_m": size_m, "shape": shape},
-                                         materials={"surface": surface}))
-
-
-def _add_vegetation(build: _SceneBuilder, count: int, sample_xz) -> None:
-    rng = build.rng
-    for _ in range(count):
-        model = build.pick_model("vegetation")
-        if model is not None:
-            half_m = max(footprint_half_m(model))
-            spot = build.placer.place(sample_xz, half_m, half_m,
-                                      lambda: float(rng.uniform(-180, 180)), model.height_m,
-                                      build.ground_y, [2.0, 120.0])
-            if spot is not None:
-                build.objects.append(build.library_object(model, None, spot))
-            continue
-        tree = rng.uniform() < 0.5
-        radius_m = float(rng.uniform(1.2, 2.8) if tree else rng.uniform(0.4, 1.1))
-        params = {"tree": bool(tree), "radius_m": radius_m,
-                  "trunk_height_m": float(rng.uniform(1.8, 3.5)) if tree else 0.0,
-                  "squash": float(rng.uniform(0.6, 1.0)),
-                  "bumps": [[float(v) for v in rng.normal(0.0, 1.0, 3)]
-                            + [float(rng.uniform(0.05, 0.25))] for _ in range(8)]}
-        half_size_m = 0.3 if tree else radius_m
-        spot = build.placer.place(sample_xz, half_size_m, half_size_m,
-                                  lambda: float(rng.uniform(-180, 180)), 2 * radius_m,
-                                  build.ground_y, [2.0, 120.0])
-        if spot is None:
-            continue
-        x, y, z, yaw = spot
-        leaves = Material("matte", jitter_color(rng, (0.045, 0.09, 0.025), 0.25))
-        trunk = Material("matte", jitter_color(rng, (0.08, 0.05, 0.03), 0.2))
-        build.objects.append(SceneObject(build.new_id(), None, "vegetation",
-                                         Pose((x, y, z), yaw), params=params,
-                                         materials={"leaves": leaves, "trunk": trunk}))
-
-
-def _add_sidewalk_distractors(build: _SceneBuilder, distractor_cfg: Mapping) -> None:
-    """Poles with signs, boxes / bins and trees / bushes on the sidewalks."""
-    rng = build.rng
-
-    def sample_xz():
-        side = 1.0 if rng.uniform() < 0.5 else -1.0
-        return build.sidewalk_x(side, 0.3, 0.2, 0.35), build.random_z()
-
-    _add_poles(build, count_in(rng, distractor_cfg["poles"]), sample_xz)
-    _add_boxes(build, count_in(rng, distractor_cfg["boxes"]), sample_xz)
-    _add_vegetation(build, count_in(rng, distractor_cfg["vegetation"]), sample_xz)
-
-
-def _add_buildings(build: _SceneBuilder, street_cfg: Mapping, per_side: list, night: bool,
-                   window_emission: tuple) -> None:
-    """A row of blocks behind each sidewalk, from behind the camera along the street;
-    windows lit at night."""
-    rng = build.rng
-    for side in (-1.0, 1.0):
-        count = count_in(rng, per_side)
-        next_z_m = build.camera_position[2] - float(rng.uniform(10.0, 40.0))
-        for _ in range(count):
-            width_m = float(rng.uniform(8.0, 25.0))
-            depth_m = float(rng.uniform(8.0, 16.0))
-            height_m = uniform_in(rng, street_cfg["building_height_m"])
-            setback_m = uniform_in(rng, street_cfg["building_setback_m"])
-            x = side * (build.half_road_m + build.street.sidewalk_width_m + setback_m
-                        + depth_m / 2)
-            centre_z_m = next_z_m + width_m / 2
-            next_z_m += width_m + float(rng.uniform(0.0, 6.0))
-            if centre_z_m - width_m / 2 > build.z_max_m:
-                break
-            facade = hsv_color(rng.uniform(0.0, 0.15), rng.uniform(0.05, 0.45),
-                               rng.uniform(0.35, 0.85)) if rng.uniform() < 0.7 \
-                else jitter_color(rng, srgb_to_linear((0.55, 0.55, 0.55)), 0.2)
-            lit = bool(night)
-            build.objects.append(SceneObject(
-                build.new_id(), None, "building",
-                Pose((x, build.curb_m, centre_z_m), 90.0 if side < 0 else -90.0),
-                params={"width_m": width_m, "depth_m": depth_m, "height_m": height_m,
-                        "floor_height_m": float(rng.uniform(2.8, 3.6)),
-                        "window_frac": [float(rng.uniform(0.35, 0.65)),
-                                        float(rng.uniform(0.4, 0.65))],
-                        "bay_m": float(rng.uniform(2.0, 3.5)),
-                        "lit_fraction": float(rng.uniform(0.1, 0.5)) if lit else 0.0,
-                        "lit_pattern": int(rng.integers(0, 2**31 - 1))},
-                materials={"facade": Material("matte", facade),
-                           "window": Material("window",
-                                              jitter_color(rng, (0.02, 0.025, 0.03), 0.2)),
-                           "window_lit": Material("lamp", (0.7, 0.6, 0.45), window_emission)
-                           if lit else Material("window", (0.02, 0.025, 0.03)),
-                           "roof": Material("matte", jitter_color(rng, (0.15, 0.15, 0.15), 0.2))}))
-
-
-def _focus_distance_m(build: _SceneBuilder, camera_cfg: Mapping) -> float:
+def _focus_distance_m(build: SceneBuilder, camera_cfg: Mapping) -> float:
     """On a target (the nearest, or a random one), else a sampled distance (>= 0.3 m)."""
     rng = build.rng
     targets = [o for o in build.objects if o.cls is not None]
@@ -659,7 +412,7 @@ def sample_scene(config: Mapping, rng: np.random.Generator, *, seed: int | None 
     camera = _sample_camera(rng, camera_cfg, street)
     placer = Placer(camera, int(objects_cfg["placement_tries"]),
                     float(objects_cfg["in_view_margin"]), float(objects_cfg["max_frame_fraction"]))
-    build = _SceneBuilder(rng, street, camera, placer, library if wants_library else None,
+    build = SceneBuilder(rng, street, camera, placer, library if wants_library else None,
                           dict(config["assets"]["library_share"]) if wants_library else {})
     lamps_on = _lamps_on(sun_and_sky, lighting_cfg)
     night = sun_and_sky["kind"] == "night" or lamps_on
@@ -680,9 +433,9 @@ def sample_scene(config: Mapping, rng: np.random.Generator, *, seed: int | None 
                               objects_cfg["car"])
     _add_bicycles(build, objects_cfg["bicycle"], objects_cfg["person"])
     _add_pedestrians(build, objects_cfg["person"])
-    lamp_lux = _add_street_lamps(build, lighting_cfg, lamps_on)
-    _add_sidewalk_distractors(build, objects_cfg["distractors"])
-    _add_buildings(build, street_cfg, objects_cfg["distractors"]["buildings_per_side"], night,
+    lamp_lux = add_street_lamps(build, lighting_cfg, lamps_on)
+    add_sidewalk_distractors(build, objects_cfg["distractors"])
+    add_buildings(build, street_cfg, objects_cfg["distractors"]["buildings_per_side"], night,
                    window_emission)
     camera = dataclasses.replace(camera, focus_distance_m=_focus_distance_m(build, camera_cfg))
 
