@@ -70,9 +70,10 @@ DEMO_GEN ?= --n 16 --captures-per-scene 2 --width 300 --height 200 --spp 16 --se
 DEMO_TRAIN ?= --model raw-cam --preset cpu-small --epochs 4 --warmup-iters 8 --seed 0 \
 	--device auto
 
-# scenes/street.yaml mixes in library models; without the asset library, procedural scenes.
-DEMO_CONFIG = $$($(VENV)/bin/synth assets status | grep -q '^library' || \
-	echo --config scenes/street-procedural.yaml)
+# With the asset library installed, scenes with library models (scenes/street-library.yaml);
+# without it, the procedural default (scenes/street.yaml).
+DEMO_CONFIG = $$($(VENV)/bin/synth assets status | grep -q '^library' && \
+	echo --config scenes/street-library.yaml)
 
 demo: setup
 	$(VENV)/bin/synth doctor

@@ -33,20 +33,6 @@ objects:
   in_view_margin: 0.05            # object centres at least this fraction inside the frame
   max_frame_fraction: 0.8         # target height <= this x frame height (length <= 1.25 x this x width)
 
-assets:
-  # Library models (the asset library, docs/assets.md; `synth assets install`) mixed with the
-  # procedural ones. A config WITHOUT this section is procedural only (every config written
-  # before the library, e.g. datasets/bench.yaml = rawsight-bench-v1, keeps its scenes byte
-  # for byte); with it, a machine without the library refuses the config (never another
-  # scene for the same seed). Every choice is drawn from the scene's seeded generator.
-  library_share:                # probability that one object of the slot is a library model
-    car: 0.7                    # 11 cars (sedans, small cars, an SUV, vans), at their own size
-    person: 0.6                 # pedestrians: 16 standing persons (they stand still); riders stay procedural
-    bicycle: 0.5                # parked bicycles (2); ridden ones stay procedural with their rider
-    prop: 0.6                   # a sidewalk box -> a bench, bin, hydrant, mailbox, railing, fence, planter, rock or cone
-    vegetation: 0.5             # a tree or bush -> a library tree or hedge
-  vehicles: [0, 2]              # library trucks, buses, motorbikes per scene (distractors, placed like cars)
-
 street:
   lanes: [2, 4]
   lane_width_m: [2.8, 3.6]
@@ -103,3 +89,22 @@ render:
   measure_denoised_noise: true        # denoise both parts too, to measure the residual
   max_subframes: 16                   # motion blur: at most this many sub-frames
   subframe_blur_px: 1.0               # one sub-frame per this much image motion
+
+# assets: library models mixed with the procedural ones (the asset library, docs/assets.md;
+# `synth assets install`). This file has no `assets:` section, so its scenes are procedural
+# only, like every config written before the library (datasets/bench.yaml = rawsight-bench-v1
+# keeps its scenes byte for byte) and like the default on a machine without the library.
+# scenes/street-library.yaml is this file with the section below switched on (`make demo`
+# uses it when the library is installed; datasets/bench-v2.yaml has it too). With the
+# section, a machine without the library refuses the config in one sentence (never another
+# scene for the same seed). Every choice is drawn from the scene's seeded generator; a slot
+# at 0 draws nothing. Leaving out a key gives the value shown.
+#
+# assets:
+#   library_share:              # probability that one object of the slot is a library model
+#     car: 0.7                  # 11 cars (sedans, small cars, an SUV, vans), at their own size, on lanes / at the curb
+#     person: 0.6               # pedestrians (sidewalks, crossings): 16 standing persons, still; riders stay procedural
+#     bicycle: 0.5              # parked bicycles on the sidewalks (2); ridden ones stay procedural with their rider
+#     prop: 0.6                 # a sidewalk box -> a bench, bin, hydrant, mailbox, railing, fence, planter, rock or cone
+#     vegetation: 0.5           # a tree or bush -> a library tree or hedge
+#   vehicles: [0, 2]            # library trucks, buses, motorbikes per scene (distractors, placed like cars)

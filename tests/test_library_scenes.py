@@ -51,8 +51,10 @@ def library(manifest):
 def test_assets_section_is_optional_and_validated():
     assert "assets" not in validate_config({})
     assert "assets" not in load_scene_config(ROOT / "datasets" / "bench.yaml")
-    street = load_scene_config()
-    assert library_requested(street) and street["assets"]["library_share"]["car"] == 0.7
+    assert "assets" not in load_scene_config()  # scenes/street.yaml: procedural by default
+    mixed = load_scene_config(ROOT / "scenes" / "street-library.yaml")
+    assert library_requested(mixed) and mixed["assets"] == validate_config({"assets": {}})["assets"]
+    assert mixed["assets"]["library_share"]["car"] == 0.7
     with pytest.raises(InputError, match=r"assets.library_share.car = 1.5 .*\[0, 1\]"):
         validate_config({"assets": {"library_share": {"car": 1.5}}}, "x.yaml")
     with pytest.raises(InputError, match=r"unknown key assets.library_share.truck"):
@@ -95,8 +97,8 @@ def test_library_config_refused_without_the_library_before_anything_is_written(
     empty = tmp_path / "no-library"
     empty.mkdir()
     monkeypatch.setenv("RAWSIGHT_ASSETS_DIR", str(empty))
-    config = ROOT / "scenes" / "street.yaml"
-    with pytest.raises(InputError, match=r"street.yaml asks for library objects .*no asset "
+    config = ROOT / "scenes" / "street-library.yaml"
+    with pytest.raises(InputError, match=r"street-library.yaml asks for library objects .*no asset "
                                          r"library; run 'synth assets install'"):
         build_job(config_path=config, width=W, height=H, spp=2)
     for cmd in (["generate", "--n", "1"], ["render", "--seed", "0"]):
@@ -104,7 +106,7 @@ def test_library_config_refused_without_the_library_before_anything_is_written(
         code = main([*cmd, "--config", str(config), "--out", str(out), "--width", "64",
                      "--height", "48", "--spp", "2"])
         err = capsys.readouterr().err
-        assert code != 0 and "synth assets install" in err and "street.yaml" in err
+        assert code != 0 and "synth assets install" in err and "street-library.yaml" in err
         assert len(err.strip().splitlines()) == 1 and not out.exists(), err
     # A procedural config is not refused (and never looks at the library).
     assert build_job(config_path=ROOT / "datasets" / "bench.yaml", sensor=str(

@@ -23,7 +23,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, required=True, help="scene and render seed (>= 0)")
     p.add_argument("--out", type=Path, required=True, help="output folder (created)")
     p.add_argument("--config", type=Path, default=None,
-                   help="scene config YAML (default: scenes/street.yaml)")
+                   help="scene config YAML (default: scenes/street.yaml, procedural; "
+                        "scenes/street-library.yaml mixes in library models)")
     p.add_argument("--width", type=int, default=600, help="image width, px (default 600)")
     p.add_argument("--height", type=int, default=400, help="image height, px (default 400)")
     p.add_argument("--spp", type=int, default=64, help="samples per pixel (default 64)")

@@ -198,14 +198,16 @@ SCHEMA: dict[str, Any] = {
 
 
 def default_config() -> dict:
-    """The built-in defaults (what ``scenes/street.yaml`` spells out), as a plain dict."""
+    """The built-in defaults (what ``scenes/street.yaml`` spells out), as a plain dict;
+    without the optional ``assets`` section (procedural scenes; its defaults are
+    ``validate_config({"assets": {}})["assets"]``)."""
 
     def walk(node):
         if isinstance(node, _Spec):
             return copy.deepcopy(node.default)
         return {k: walk(v) for k, v in node.items()}
 
-    return {k: walk(v) for k, v in SCHEMA.items()}
+    return {k: walk(v) for k, v in SCHEMA.items() if k not in OPTIONAL_SECTIONS}
 
 
 def _bad(source: str, path: str, value: Any, spec_or_msg) -> InputError:
