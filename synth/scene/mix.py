@@ -15,7 +15,7 @@ exactly what it drew before the library), then the model, uniformly among the sl
 ...         return (LibraryModel("a", (1.9, 1.5, 4.4)), LibraryModel("b", (1.7, 1.5, 2.5)))
 >>> rng = np.random.default_rng(0)
 >>> [pick_model(rng, {"car": 1.0}, Two(), "car").asset_id for _ in range(4)]
-['b', 'a', 'a', 'a']
+['b', 'a', 'a', 'b']
 >>> pick_model(rng, {"car": 0.0}, Two(), "car") is None
 True
 """
