@@ -70,10 +70,15 @@ DEMO_GEN ?= --n 16 --captures-per-scene 2 --width 300 --height 200 --spp 16 --se
 DEMO_TRAIN ?= --model raw-cam --preset cpu-small --epochs 4 --warmup-iters 8 --seed 0 \
 	--device auto
 
+# With the asset library installed, scenes with library models (scenes/street-library.yaml);
+# without it, the procedural default (scenes/street.yaml).
+DEMO_CONFIG = $$($(VENV)/bin/synth assets status | grep -q '^library' && \
+	echo --config scenes/street-library.yaml)
+
 demo: setup
 	$(VENV)/bin/synth doctor
-	$(VENV)/bin/synth render --seed 0 --out $(DEMO)-render --width 300 --height 200 --spp 16
-	$(VENV)/bin/synth generate --out $(DEMO) $(DEMO_GEN)
+	$(VENV)/bin/synth render --seed 0 --out $(DEMO)-render --width 300 --height 200 --spp 16 $(DEMO_CONFIG)
+	$(VENV)/bin/synth generate --out $(DEMO) $(DEMO_GEN) $(DEMO_CONFIG)
 	$(VENV)/bin/detector stats $(DEMO)
 	$(VENV)/bin/detector train --data $(DEMO)#train --val $(DEMO)#test --out $(DEMO_RUN) \
 	    $(DEMO_TRAIN) $$(test -f $(DEMO_RUN)/last.pt && echo --resume)

@@ -2,7 +2,7 @@
 # Copy this file and edit it; no code changes needed. Units are in the key names.
 # A range is [min, max] (or one value); values are drawn uniformly, or log-uniformly where
 # noted. Bad values are rejected with the key, the value and the allowed range.
-# Sections other than objects/street/lighting/camera/labels/render (e.g. `exposure`, read
+# Sections other than objects/street/lighting/camera/labels/render/assets (e.g. `exposure`, read
 # by the sensor model) are passed through untouched.
 
 objects:
@@ -93,3 +93,22 @@ render:
                                       # 5 = never at max_depth 5; bench_generate.py)
   max_subframes: 16                   # motion blur: at most this many sub-frames
   subframe_blur_px: 1.0               # one sub-frame per this much image motion
+
+# assets: library models mixed with the procedural ones (the asset library, docs/assets.md;
+# `synth assets install`). This file has no `assets:` section, so its scenes are procedural
+# only, like every config written before the library (datasets/bench.yaml = rawsight-bench-v1
+# keeps its scenes byte for byte) and like the default on a machine without the library.
+# scenes/street-library.yaml is this file with the section below switched on (`make demo`
+# uses it when the library is installed; datasets/bench-v2.yaml has it too). With the
+# section, a machine without the library refuses the config in one sentence (never another
+# scene for the same seed). Every choice is drawn from the scene's seeded generator; a slot
+# at 0 draws nothing. Leaving out a key gives the value shown.
+#
+# assets:
+#   library_share:              # probability that one object of the slot is a library model
+#     car: 0.7                  # 11 cars (sedans, small cars, an SUV, vans), at their own size, on lanes / at the curb
+#     person: 0.6               # pedestrians (sidewalks, crossings): 16 standing persons, still; riders stay procedural
+#     bicycle: 0.5              # parked bicycles on the sidewalks (2); ridden ones stay procedural with their rider
+#     prop: 0.6                 # a sidewalk box -> a bench, bin, hydrant, mailbox, railing, fence, planter, rock or cone
+#     vegetation: 0.5           # a tree or bush -> a library tree or hedge
+#   vehicles: [0, 2]            # library trucks, buses, motorbikes per scene (distractors, placed like cars)
