@@ -28,9 +28,10 @@ W, H = 64, 48
 #: Every slot from the library (the test wants library objects of every kind).
 ALL_LIBRARY = {"assets": {"library_share": {s: 1.0 for s in LIBRARY_SLOTS}, "vehicles": [1, 2]},
                "objects": {"bicycle": {"count": [2, 3], "ridden_fraction": 0.3}}}
-#: sha256 of datasets/bench.yaml's validated config and its scenes of seeds 0-3
-#: (json_bytes of Scene.to_dict), computed with the code before the asset library.
-BENCH_V1_SCENES_SHA256 = "d2ecbc3218a068ce000a10f2747d18d4776cc2e929c424ef5c7bf955eb4fc544"
+#: sha256 of datasets/bench.yaml's scenes of seeds 0-3 (json_bytes of Scene.to_dict),
+#: computed with the code before the asset library. The scenes only: the config's render
+#: settings changed with issue 24's cuts (a new build of the same scenes).
+BENCH_V1_SCENES_SHA256 = "9d8c4d70a0e1f15e0ea4879068e763379b80f2ac467e110f1259883c578da827"
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +66,7 @@ def test_assets_section_is_optional_and_validated():
 
 def test_bench_v1_scenes_are_unchanged():
     cfg = load_scene_config(ROOT / "datasets" / "bench.yaml")
-    digest = hashlib.sha256(json_bytes(cfg))
+    digest = hashlib.sha256()
     for seed in range(4):
         digest.update(json_bytes(sample_scene(cfg, np.random.default_rng(seed), seed=seed).to_dict()))
     assert digest.hexdigest() == BENCH_V1_SCENES_SHA256

@@ -193,18 +193,7 @@ def _add_cars(build: SceneBuilder, car_cfg: Mapping, lighting_cfg: Mapping, nigh
             params = model_params(model, clearance_m=0.15)
         moving = rng.uniform() < car_cfg["moving_fraction"]
         length_m, width_m = params["length_m"], params["width_m"]
-        if moving:
-            lane = int(rng.integers(street.lanes))
-
-            def sample_xz(lane=lane):
-                return street.lane_centre_x(lane) + float(rng.normal(0.0, 0.15)), build.random_z()
-        else:
-            side = 1.0 if rng.uniform() < 0.5 else -1.0
-            lane = 0 if side < 0 else street.lanes - 1
-
-            def sample_xz(side=side, width_m=width_m):
-                gap_m = rng.uniform(0.15, 0.45)
-                return side * (build.half_road_m - width_m / 2 - gap_m), build.random_z()
+        lane, sample_xz = _lane_or_curb(build, moving, width_m)
         heading_sign = street.lane_heading_sign(lane)
 
         def sample_yaw(heading_sign=heading_sign):
@@ -230,6 +219,25 @@ def _add_cars(build: SceneBuilder, car_cfg: Mapping, lighting_cfg: Mapping, nigh
             build.spots.extend(_headlights(rng, lighting_cfg, car))
 
 
+def _lane_or_curb(build: SceneBuilder, moving: bool, width_m: float):
+    """``(lane, sample_xz)`` of a vehicle: the centre of a random lane when it moves, else
+    parked at the curb of a random side (``sample_xz()`` draws each try's spot)."""
+    rng, street = build.rng, build.street
+    if moving:
+        lane = int(rng.integers(street.lanes))
+
+        def sample_xz():
+            return street.lane_centre_x(lane) + float(rng.normal(0.0, 0.15)), build.random_z()
+    else:
+        side = 1.0 if rng.uniform() < 0.5 else -1.0
+        lane = 0 if side < 0 else street.lanes - 1
+
+        def sample_xz():
+            gap_m = rng.uniform(0.15, 0.45)
+            return side * (build.half_road_m - width_m / 2 - gap_m), build.random_z()
+    return lane, sample_xz
+
+
 def _add_library_vehicles(build: SceneBuilder, count: int, car_cfg: Mapping) -> None:
     """Library trucks, buses and motorbikes (distractors): moving in a lane or parked at
     the curb, as the cars are (their speeds, their distances)."""
@@ -238,18 +246,7 @@ def _add_library_vehicles(build: SceneBuilder, count: int, car_cfg: Mapping) -> 
     for _ in range(count if models else 0):
         model = models[int(rng.integers(len(models)))]
         moving = rng.uniform() < car_cfg["moving_fraction"]
-        if moving:
-            lane = int(rng.integers(street.lanes))
-
-            def sample_xz(lane=lane):
-                return street.lane_centre_x(lane) + float(rng.normal(0.0, 0.15)), build.random_z()
-        else:
-            side = 1.0 if rng.uniform() < 0.5 else -1.0
-            lane = 0 if side < 0 else street.lanes - 1
-
-            def sample_xz(side=side, width_m=model.width_m):
-                gap_m = rng.uniform(0.15, 0.45)
-                return side * (build.half_road_m - width_m / 2 - gap_m), build.random_z()
+        lane, sample_xz = _lane_or_curb(build, moving, model.width_m)
         heading_deg = 0.0 if street.lane_heading_sign(lane) > 0 else 180.0
         spot = build.placer.place(sample_xz, model.length_m / 2 + 0.4, model.width_m / 2 + 0.2,
                                   lambda heading_deg=heading_deg:
