@@ -20,6 +20,24 @@ MODEL_OPTION_ARGS = {
     "input_transform": "input_transform",
     "anchor_sizes": "anchor_sizes",
 }
+#: argparse dest -> augmentation option (collected into TrainConfig.augment_options;
+#: detector.data.recipe.AugmentOptions). Help texts say what each means and its default.
+AUGMENT_OPTION_ARGS = {
+    "min_visible_fraction": "boxes with less of their area left in view (cut by the frame "
+                            "or covered by a pasted object) become ignore regions (default 0.3)",
+    "jitter_scale_min": "jitter: smallest resize factor of the image sides (default 0.3)",
+    "jitter_scale_max": "jitter: largest resize factor of the image sides (default 2.0)",
+    "paste_probability": "paste: share of images that receive objects (default 0.5)",
+    "paste_object_probability": "paste: probability of each object of the other image "
+                                "(default 0.5; at least one is pasted)",
+    "paste_max_shift_fraction": "paste: largest shift of the pasted objects as a fraction of "
+                                "the frame's sides (default 0.25)",
+    "reexpose_probability": "reexpose: share of images re-exposed (default 0.5)",
+    "reexpose_max_darken_stops": "reexpose: largest shortening of the exposure time, in stops "
+                                 "(default 2)",
+    "reexpose_max_iso_stops": "reexpose: largest ISO increase, in stops (default 2)",
+    "reexpose_max_iso": "reexpose: never raise the ISO above this (default: no limit)",
+}
 
 
 def _positive_int(text: str) -> int:
@@ -47,6 +65,27 @@ def _float_list(text: str) -> list[list[float]]:
     if not sizes or min(sizes) <= 0:
         raise argparse.ArgumentTypeError(f"{text!r}: anchor sizes must be positive")
     return [[v] for v in sizes]
+
+
+def _augment(text: str) -> str:
+    from ..data.recipe import parse_augment
+
+    try:
+        return parse_augment(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _finite_float(text: str) -> float:
+    import math
+
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return v
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -96,8 +135,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="raw-cam fusion: multiply (the paper's) or film (scale and shift)")
     p.add_argument("--no-attention", dest="attention", action="store_const", const=False,
                    default=None, help="raw-cam: drop the camera branch's self-attention")
-    p.add_argument("--augment", choices=("flip", "none"), default=None,
-                   help="training augmentation (default flip: Bayer-phase-preserving h-flip)")
+    p.add_argument("--augment", type=_augment, default=None, metavar="LEVERS",
+                   help="training augmentation: none, or a comma-separated set of paste "
+                        "(copy-paste of masked objects in linear raw), reexpose (a darker or "
+                        "higher-ISO capture with the missing sensor noise), jitter (large-scale "
+                        "jitter, Bayer phase kept), flip (phase-preserving h-flip); applied in "
+                        "that order (default flip)")
+    for dest, text in AUGMENT_OPTION_ARGS.items():
+        p.add_argument("--" + dest.replace("_", "-"), dest=dest, type=_finite_float,
+                       default=None, help=text)
     p.add_argument("--train-difficult", dest="train_difficult", action="store_const",
                    const=True, default=None,
                    help="train on boxes marked difficult as ordinary boxes (default: ignore "
@@ -182,14 +228,20 @@ def config_from_args(args: argparse.Namespace):
             given.add(name)
     options = {MODEL_OPTION_ARGS[a]: getattr(args, a) for a in MODEL_OPTION_ARGS
                if getattr(args, a, None) is not None}
+    augment_options = {a: getattr(args, a) for a in AUGMENT_OPTION_ARGS
+                       if getattr(args, a, None) is not None}
     if getattr(args, "preset", None):
         base = preset_fields(args.preset, kw.get("model", "raw-cam"))
         options = {**base.pop("model_options", {}), **options}
+        augment_options = {**base.pop("augment_options", {}), **augment_options}
         kw = {**base, **kw}
         given |= set(base)
     if options:
         kw["model_options"] = options
         given.add("model_options")
+    if augment_options:
+        kw["augment_options"] = augment_options
+        given.add("augment_options")
     if args.quiet:
         kw["progress"] = False
     if "data" not in kw:

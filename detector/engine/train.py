@@ -116,7 +116,8 @@ class TrainConfig:
     attention: bool = True
     model_options: dict[str, Any] = field(default_factory=dict)  # other ModelConfig knobs
     fit_image_stats: bool = True            # raw kinds: image_mean/std from the training data
-    augment: str = "flip"                   # flip | none
+    augment: str = "flip"                   # none | set of paste,reexpose,jitter,flip
+    augment_options: dict[str, Any] = field(default_factory=dict)  # detector.data.recipe
     train_difficult: bool = False           # True: VOC-difficult (iscrowd) boxes join the losses
     camera_lr_factor: float = 10.0          # raw-cam: the camera branch's lr / the base lr
     fill_policy: str = "error"              # missing camera settings: error | median
@@ -155,8 +156,11 @@ class TrainConfig:
             c.warmup_iters = int(min(500, steps_per_epoch))
         if c.warmup_iters < 0:
             raise InputError("--warmup-iters must be >= 0")
-        if c.augment not in ("flip", "none"):
-            raise InputError(f"--augment must be flip or none, got {c.augment!r}")
+        from ..data.recipe import AugmentOptions, parse_augment  # issue 21, levers 1-3
+
+        c.augment = parse_augment(c.augment)
+        c.augment_options = dict(c.augment_options or {})
+        AugmentOptions.from_dict(c.augment_options)
         if c.best_metric not in METRIC_KEYS:
             raise InputError(f"best_metric must be one of {METRIC_KEYS}")
         if c.workers < 0:
@@ -368,10 +372,10 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
     if datasets is not None:
         train_ds, weights, mix, val_ds = datasets
     else:
-        from ..data.augment import default_train_transforms
+        from ..data.recipe import train_transforms
         from ..data.spec import build_dataset
 
-        transforms = default_train_transforms() if cfg.augment == "flip" else None
+        transforms = train_transforms(cfg.augment, cfg.augment_options)  # issue 21, levers 1-3
         train_ds, weights, mix = build_dataset(cfg.data, representation, transforms=transforms,
                                                fill_policy=cfg.fill_policy, seed=cfg.seed)
         val_ds = None

@@ -198,9 +198,10 @@ def apply_overrides(recipe: Mapping[str, Any], overrides: Mapping[str, Any]) -> 
             raise InputError(f"--set {key}: unknown recipe setting {top!r}; settings: "
                              f"{', '.join(sorted(allowed))} (model knobs as model_options.NAME)")
         if sub:
-            if top not in ("model_options", "rgb_model_options"):
-                raise InputError(f"--set {key}: only model_options.NAME and "
-                                 "rgb_model_options.NAME take a sub-key")
+            if top not in ("model_options", "rgb_model_options", "augment_options"):
+                raise InputError(f"--set {key}: only model_options.NAME, "
+                                 "rgb_model_options.NAME and augment_options.NAME take a "
+                                 "sub-key")
             d = dict(out.get(top) or {})
             d[sub] = value
             out[top] = d
