@@ -144,6 +144,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     for dest, text in AUGMENT_OPTION_ARGS.items():
         p.add_argument("--" + dest.replace("_", "-"), dest=dest, type=_finite_float,
                        default=None, help=text)
+    p.add_argument("--ema-decay", type=_finite_float, default=None, metavar="D",
+                   help="keep an exponential moving average of the weights with this decay "
+                        "per step (e.g. 0.998), evaluated beside the raw weights (metrics.csv "
+                        "val_ema_*) and saved as ema.pt and best-ema.pt (default: off)")
+    p.add_argument("--ema-warmup-steps", type=int, default=None, metavar="N",
+                   help="EMA warm-up: the decay of update n is D (1 - exp(-n / N)) "
+                        "(default 300)")
     p.add_argument("--train-difficult", dest="train_difficult", action="store_const",
                    const=True, default=None,
                    help="train on boxes marked difficult as ordinary boxes (default: ignore "
@@ -221,7 +228,8 @@ def config_from_args(args: argparse.Namespace):
                  "backbone_weights", "gate", "attention", "augment", "train_difficult",
                  "camera_lr_factor",
                  "fill_policy", "seed",
-                 "workers", "device", "val_every", "amp", "per_image_sampling"):
+                 "workers", "device", "val_every", "amp", "per_image_sampling",
+                 "ema_decay", "ema_warmup_steps"):
         v = getattr(args, name, None)
         if v is not None:
             kw[name] = v

@@ -132,6 +132,8 @@ class TrainConfig:
     samples_per_epoch: int | None = None    # weighted mixes: draws per epoch (None: the mix's size)
     amp: bool = False                       # autocast: bf16 on the CPU, fp16 + GradScaler on CUDA
     per_image_sampling: bool = False        # RPN/RoI samples per image from (seed, epoch, position)
+    ema_decay: float | None = None          # weight averaging (detector.engine.ema); None: off
+    ema_warmup_steps: int = 300             # EMA warm-up: decay * (1 - exp(-updates / this))
 
     def resolved(self, steps_per_epoch: int) -> "TrainConfig":
         """A copy with every ``None`` default made explicit and all values checked."""
@@ -165,6 +167,10 @@ class TrainConfig:
             raise InputError(f"best_metric must be one of {METRIC_KEYS}")
         if c.workers < 0:
             raise InputError("--workers must be >= 0")
+        if c.ema_decay is not None and not (math.isfinite(c.ema_decay) and 0 < c.ema_decay < 1):
+            raise InputError(f"--ema-decay must be in (0, 1), got {c.ema_decay}")
+        if int(c.ema_warmup_steps) < 0:
+            raise InputError("--ema-warmup-steps must be >= 0")
         if not (math.isfinite(c.camera_lr_factor) and c.camera_lr_factor > 0):
             raise InputError(f"--camera-lr-factor must be a positive number, got "
                              f"{c.camera_lr_factor}")
@@ -273,8 +279,11 @@ def fit_image_stats(dataset, max_images: int = 32, transform: str = "linear"
 
 
 def _write_csv(path: Path, history: list[dict]) -> None:
+    from .ema import EMA_METRIC_COLUMNS
+
+    ema_cols = [k for k in EMA_METRIC_COLUMNS if any(k in rec for rec in history)]
     cols = ["epoch", "iterations", "lr", "loss", *LOSS_KEYS, *(f"val_{k}" for k in METRIC_KEYS),
-            *CAMERA_KEYS_LOGGED, "seconds", "val_seconds"]
+            *ema_cols, *CAMERA_KEYS_LOGGED, "seconds", "val_seconds"]
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
@@ -447,6 +456,9 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
         start_epoch, iteration = int(ckpt["epoch"]), int(ckpt["iteration"])
     else:
         torch.manual_seed(cfg.seed)
+    from .ema import EmaTracker  # issue 21, lever 4: weight averaging (None when off)
+
+    ema = EmaTracker.for_run(cfg, model, ckpt)
 
     # -- run folder (rank 0 writes every file) --------------------------------------------
     train_cfg = cfg.to_dict()
@@ -513,6 +525,8 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
                 stepper.backward(loss * plan[step]["weight"] if ctx.enabled else loss)
                 branch = camera_branch_stats(model, cameras.to(device))
                 stepper.step()
+                if ema is not None:  # lever 4
+                    ema.after_step(model)
                 iteration += 1
                 steps += 1
                 for k in LOSS_KEYS:
@@ -544,6 +558,10 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
                     m = evaluate_detections(gts, dets, cameras=cams)
                     for k in METRIC_KEYS:
                         record[f"val_{k}"] = m["overall"][k]
+                if ema is not None:  # lever 4: the averaged weights on the same data
+                    record.update(ema.validate(model, lambda m: _validation_metrics(
+                        m, val_ds, ctx, device, cfg)))
+                if found is not None:
                     record["val_seconds"] = round(time.time() - t_val, 3)
                 record = broadcast(record, ctx)
             record["seconds"] = round(time.time() - t0, 3)
@@ -555,9 +573,12 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
                               epoch=epoch + 1, iteration=iteration)
             if improved and ctx.is_main:
                 save_checkpoint(best_path, model, **ckpt_state)
+            if ema is not None and ctx.is_main:  # lever 4: ema.pt, best-ema.pt
+                ema.save(out, model, record, save_checkpoint, **ckpt_state)
             if ctx.is_main:
+                extra = {**stepper.state_dict(), **(ema.checkpoint_extra() if ema else {})}
                 save_checkpoint(last_path, model, optimizer=optimizer, scheduler=scheduler,
-                                rng=rng_state(), extra=stepper.state_dict(), **ckpt_state)
+                                rng=rng_state(), extra=extra, **ckpt_state)
                 _write_csv(out / "metrics.csv", history)
             barrier(ctx)
             last_good = epoch + 1
@@ -581,6 +602,19 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
     return TrainResult(out=out, epochs_done=len(history), iterations=iteration, history=history,
                        best=best, last_checkpoint=last_path,
                        best_checkpoint=best_path if best_path.exists() else None)
+
+
+def _validation_metrics(model, val_ds, ctx, device, cfg) -> dict | None:
+    """mAP of ``model`` on the validation data (``None`` on ranks other than 0)."""
+    from .evaluate import evaluate_detections
+
+    found = gathered_inference(model, val_ds, ctx, device=device, batch_size=cfg.batch,
+                               workers=cfg.workers)
+    if found is None:
+        return None
+    gts, dets, cams = found
+    m = evaluate_detections(gts, dets, cameras=cams)
+    return {k: m["overall"][k] for k in METRIC_KEYS}
 
 
 def _better(record: dict, best: dict | None, metric: str, has_val: bool) -> bool:
