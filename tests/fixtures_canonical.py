@@ -167,3 +167,58 @@ def make_pascalraw_tree(root: str | Path, annotations: Sequence[Path], *,
         write_id_list(root / "ImageSets" / "Main" / "train.txt", ids[:half])
         write_id_list(root / "ImageSets" / "Main" / "val.txt", ids[half:])
     return tree
+
+
+#: The NoiseProfile of :func:`make_masked_dataset`'s items (S, O per R, G, B; normalised).
+MASKED_NOISE_PROFILE = (2.0e-4, 1.0e-6, 1.5e-4, 8.0e-7, 2.5e-4, 1.2e-6)
+
+
+def make_masked_dataset(root: str | Path, n: int = 4, size: tuple[int, int] = (48, 64), *,
+                        seed: int = 0, with_masks: bool = True,
+                        noise_profile: Sequence[float] | None = MASKED_NOISE_PROFILE) -> Path:
+    """A format-2 dataset written by ``synth``'s :class:`synth.dataset.DatasetWriter`, with
+    instance masks (``instances=``) and a DNG noise profile in ``meta["dng"]``.
+
+    Each item holds 2-3 rectangles with ids 1, 2, 3 whose photosites sit at a level of their
+    own (rectangle ``k`` of item ``j``: ``0.2 + 0.15 k + 0.02 j`` of the range) over a dim
+    background (0.05); the later rectangle covers the earlier where they overlap, and each
+    box is the bounding box of its visible mask pixels. Camera settings differ per item.
+    """
+    from synth.dataset import DatasetWriter
+
+    root = Path(root)
+    H, W = size
+    rng = np.random.default_rng(seed)
+    black, white = 64, 4095
+    span = white - black
+    writer = DatasetWriter(root)
+    ids = [f"{k:06d}" for k in range(n)]
+    for j, item_id in enumerate(ids):
+        level = np.full((H, W), 0.05)
+        inst = np.zeros((H, W), np.uint16)
+        for k in range(1, 2 + j % 2 + 1):
+            bh, bw = 2 * int(rng.integers(3, H // 5)), 2 * int(rng.integers(3, W // 5))
+            y, x = 2 * int(rng.integers(0, (H - bh) // 2)), 2 * int(rng.integers(0, (W - bw) // 2))
+            level[y:y + bh, x:x + bw] = 0.2 + 0.15 * k + 0.02 * j
+            inst[y:y + bh, x:x + bw] = k
+        objects = []
+        for k in np.unique(inst[inst > 0]).tolist():
+            ys, xs = np.nonzero(inst == k)
+            objects.append({"id": int(k), "class": CATEGORIES[1 + (k + j) % 3],
+                            "box": [int(xs.min()), int(ys.min()), int(xs.max()) + 1,
+                                    int(ys.max()) + 1],
+                            "visible_pixels": int(len(xs)), "difficult": False})
+        mosaic = np.round(black + span * level).astype(np.uint16)
+        camera = {"iso": float(ISOS[j % len(ISOS)]), "exposure_time_s": EXPOSURES[j % 4],
+                  "f_number": F_NUMBERS[(j + 1) % 4], "focal_length_mm": 35.0}
+        meta = {"seed": seed * 1000 + j, "software": {"rawsight": "test"}}
+        if noise_profile is not None:
+            meta["dng"] = {"noise_profile": [float(v) for v in noise_profile]}
+        writer.write_item(item_id, mosaic=mosaic, cfa_pattern="RGGB", black_level=black,
+                          white_level=white, camera=camera, objects=objects, meta=meta,
+                          instances=inst if with_masks else None)
+    n_train = n - n // 4
+    writer.finalize(ids, config={"fixture": "masked", "size": [H, W]}, seed=seed,
+                    source="synth", splits={"train": ids[:n_train], "test": ids[n_train:]},
+                    version="test")
+    return root

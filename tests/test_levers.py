@@ -110,3 +110,89 @@ def test_augment_spec_is_canonical_and_flip_stays_todays():
         AugmentOptions.from_dict({"jitter_scale_min": 2.0, "jitter_scale_max": 1.0})
     assert isinstance(train_transforms("jitter,flip"), Compose)
     assert isinstance(train_transforms("jitter,flip").transforms[-1], RandomHorizontalFlip)
+
+
+# -- lever 3: re-exposure ------------------------------------------------------------------
+
+def _flat_planes(levels, profile, size=128, seed=0):
+    """4 x size x size planes R, G1, G2, B, flat at ``levels`` with the noise of ``profile``."""
+    from detector.data.sample import plane_noise
+
+    s, o = plane_noise(profile)
+    x = torch.tensor(levels, dtype=torch.float32).view(4, 1, 1).expand(4, size, size)
+    rng = np.random.default_rng(seed)
+    noise = torch.from_numpy(rng.standard_normal((4, size, size)).astype(np.float32))
+    return x + noise * (s * x + o).sqrt()
+
+
+@pytest.mark.parametrize("darken_stops,iso_stops", [(2.0, 0.0), (1.0, 1.0), (0.5, 2.0),
+                                                    (0.0, 1.5)])
+@pytest.mark.parametrize("levels", [(0.2, 0.3, 0.3, 0.15), (0.02, 0.04, 0.03, 0.015)])
+def test_reexposure_gives_the_target_noise_variance(darken_stops, iso_stops, levels):
+    """Flat patches per colour: after re-exposure by d stops of time and g stops of ISO the
+    mean is a b x and the variance the target capture's b S (a b x) + b^2 O, within 5 %."""
+    from detector.data.reexpose import reexpose_planes
+    from fixtures_canonical import MASKED_NOISE_PROFILE as P
+
+    planes = _flat_planes(levels, P)
+    a, b = 2.0 ** -darken_stops, 2.0 ** iso_stops
+    out = reexpose_planes(planes, P, a, b, level_span=65535.0, rng=np.random.default_rng(1))
+    s = np.array([P[0], P[2], P[2], P[4]])
+    o = np.array([P[1], P[3], P[3], P[5]])
+    x = a * b * np.array(levels)
+    want = b * s * x + b * b * o
+    got = out.double().reshape(4, -1).var(dim=1).numpy()
+    assert out.double().reshape(4, -1).mean(dim=1).numpy() == pytest.approx(x, rel=0.01)
+    assert got == pytest.approx(want, rel=0.05), (got / want)
+    before = planes.double().reshape(4, -1).var(dim=1).numpy() * (a * b) ** 2
+    assert (got >= before * 0.95).all()  # never cleaner than the scaled original
+
+
+def test_reexposure_maps_each_mosaic_site_to_its_colour_noise():
+    """On a mosaic, each site gets its own colour's profile (R, G, G, B differ here)."""
+    from detector.data.reexpose import reexpose
+    from detector.data.sample import ItemSample
+
+    P = (4e-4, 0.0, 1e-4, 0.0, 9e-4, 0.0)
+    mosaic = torch.full((1, 256, 256), 0.5)
+    sample = ItemSample(index=0, image=mosaic, target=target_of([]),
+                        camera=np.array([200.0, 0.01, 4.0, 35.0]), representation="mosaic",
+                        noise_profile=P, level_span=65535.0)
+    out = reexpose(sample, darken_stops=1.0, iso_stops=0.0, rng=np.random.default_rng(0))
+    var = pack_rggb(out.image[0]).double().reshape(4, -1).var(dim=1).numpy()
+    # clean input: the whole target variance S x' (1 - a) with a = 1/2, x' = 0.25
+    want = np.array([P[0], P[2], P[2], P[4]]) * 0.25 * 0.5
+    assert var == pytest.approx(want, rel=0.05)
+    assert out.camera.tolist() == [200.0, 0.005, 4.0, 35.0]
+
+
+def test_the_camera_vector_changes_as_the_settings_do(tmp_path):
+    """Items re-exposed in the dataset: ISO x 2^g and exposure time x 2^-d with the item's
+    own draws, the image darker by the same factor; items without a profile pass."""
+    from detector.data.dataset import RawDetectionDataset
+    from fixtures_canonical import make_masked_dataset
+
+    root = make_masked_dataset(tmp_path / "ds", n=4)
+    opts = {"reexpose_probability": 1.0, "reexpose_max_darken_stops": 2.0,
+            "reexpose_max_iso_stops": 2.0}
+    plain = RawDetectionDataset(root, "packed")
+    aug = RawDetectionDataset(root, "packed", transforms=train_transforms("reexpose", opts),
+                              seed=3)
+    for i in range(len(plain)):
+        rng = aug.item_rng(i)
+        rng.random()
+        d, g = rng.uniform(0, 2.0), rng.uniform(0, 2.0)
+        image0, _, cam0 = plain[i]
+        image1, _, cam1 = aug[i]
+        assert cam1[0].item() == pytest.approx(cam0[0].item() * 2 ** g, rel=1e-6)
+        assert cam1[1].item() == pytest.approx(cam0[1].item() * 2 ** -d, rel=1e-6)
+        assert cam1[2:].tolist() == cam0[2:].tolist()
+        ratio = float(image1.clamp(max=0.99).mean() / image0.mean())
+        if float(image0.max()) * 2 ** (g - d) < 0.99:  # nothing clipped at white
+            assert ratio == pytest.approx(2 ** (g - d), rel=0.02)
+    aug.set_epoch(1)
+    assert not torch.equal(aug[0][2], aug.__class__(root, "packed", transforms=aug.transforms,
+                                                     seed=3)[0][2])  # new draws per epoch
+    bare = RawDetectionDataset(make_masked_dataset(tmp_path / "np", n=2, noise_profile=None),
+                               "packed", transforms=train_transforms("reexpose", opts))
+    assert torch.equal(bare[0][2], RawDetectionDataset(tmp_path / "np", "packed")[0][2])

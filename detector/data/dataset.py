@@ -358,10 +358,8 @@ class RawDetectionDataset(Dataset):
                              f"{m['width']} x {m['height']}")
         return arr
 
-    def __getitem__(self, i: int) -> tuple[torch.Tensor, dict, torch.Tensor]:
-        if not -len(self) <= i < len(self):
-            raise IndexError(f"index {i} out of range for {len(self)} items")
-        i = i % len(self)
+    def _image_and_target(self, i: int) -> tuple[torch.Tensor, dict]:
+        """Item ``i``'s image and target before any transform (``i`` in range)."""
         ann = self.annotation(i)
         if self.representation == "rgb":
             image = torch.from_numpy(self._rgb(i)).permute(2, 0, 1).float().div_(255.0)
@@ -381,7 +379,69 @@ class RawDetectionDataset(Dataset):
             "image_id": torch.tensor(self.image_id(i), dtype=torch.int64),
             "iscrowd": torch.tensor([int(o.difficult) for o in ann.objects], dtype=torch.int64),
         }
-        if self.transforms is not None:
+        return image, target
+
+    # -- what the physical augmentations need (issue 21; detector.data.sample) ----------
+    def has_mask(self, i: int) -> bool:
+        """Whether item ``i`` has an instance mask (``mask_file``) with an id per object."""
+        m = self._metas[i]
+        objects = m.get("objects")
+        return m.get("mask_file") is not None and isinstance(objects, list) and all(
+            isinstance(o, dict) and isinstance(o.get("id"), int) for o in objects)
+
+    def noise_profile(self, i: int) -> tuple[float, ...] | None:
+        """Item ``i``'s DNG NoiseProfile from ``meta["dng"]["noise_profile"]`` or None."""
+        from .sample import parse_noise_profile
+
+        m = self._metas[i]
+        dng = m.get("dng") if isinstance(m.get("dng"), dict) else {}
+        return parse_noise_profile(dng.get("noise_profile"), str(m["_path"]))
+
+    def instance_mask(self, i: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(mask H x W uint16, object_ids [N] int64)`` of item ``i`` (mosaic resolution;
+        ``object_ids[k]`` is the mask id of annotation object ``k``), or None without one."""
+        from rawsight_format.folder import mask_path
+        from rawsight_format.masks import read_mask
+
+        if not self.has_mask(i):
+            return None
+        m = self._metas[i]
+        path = mask_path(self.root, m, str(m["_path"]))
+        mask = read_mask(path, m["width"], m["height"])
+        ids = np.array([int(o["id"]) for o in m["objects"]], dtype=np.int64)
+        if len(ids) != len(self.annotation(i).objects):
+            raise InputError(f"{m['_path']}: {len(ids)} objects, but "
+                             f"{self.ids[i]}.xml has {len(self.annotation(i).objects)}")
+        return mask, ids
+
+    def load_sample(self, i: int, with_mask: bool = False):
+        """Item ``i`` before transforms as a :class:`detector.data.sample.ItemSample`."""
+        from .sample import ItemSample
+
+        image, target = self._image_and_target(i)
+        m = self._metas[i]
+        found = self.instance_mask(i) if with_mask else None
+        return ItemSample(index=i, image=image, target=target,
+                          camera=self._cameras[i].astype(np.float64),
+                          representation=self.representation,
+                          noise_profile=self.noise_profile(i) if self.representation != "rgb"
+                          else None,
+                          level_span=float(m["white_level"]) - float(m["black_level"]),
+                          clip=self.clip, mask=found[0] if found else None,
+                          object_ids=found[1] if found else None)
+
+    def __getitem__(self, i: int) -> tuple[torch.Tensor, dict, torch.Tensor]:
+        if not -len(self) <= i < len(self):
+            raise IndexError(f"index {i} out of range for {len(self)} items")
+        i = i % len(self)
+        camera_values = self._cameras[i]
+        if getattr(self.transforms, "takes_sample", False):  # paste / reexpose (issue 21)
+            sample = self.transforms(self.load_sample(i, self.transforms.needs_masks),
+                                     rng=self.item_rng(i), items=self)
+            image, target, camera_values = sample.image, sample.target, sample.camera
+        else:
+            image, target = self._image_and_target(i)
+        if self.transforms is not None and not getattr(self.transforms, "takes_sample", False):
             if self._transforms_take_rng:
                 image, target = self.transforms(image, target, rng=self.item_rng(i),
                                                 representation=self.representation)
@@ -389,7 +449,7 @@ class RawDetectionDataset(Dataset):
                 image, target = self.transforms(image, target)
         b = target["boxes"]
         target["area"] = ((b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])).to(torch.float32)
-        camera = torch.from_numpy(self._cameras[i].astype(np.float32))
+        camera = torch.from_numpy(np.asarray(camera_values).astype(np.float32))
         return image, target, camera
 
     def __repr__(self) -> str:

@@ -121,6 +121,30 @@ class AugmentOptions:
             raise InputError("augmentation option reexpose_max_iso must be positive")
 
 
+class SamplePipeline:
+    """Sample-level levers (paste, reexpose) then image-level ones (jitter, flip), all from
+    the item's one generator (``takes_sample``: the dataset hands it an
+    :class:`detector.data.sample.ItemSample` and takes image, target and camera back)."""
+
+    takes_sample = True
+
+    def __init__(self, sample_transforms, image_transforms) -> None:
+        self.sample_transforms = list(sample_transforms)
+        self.image_transforms = list(image_transforms)
+        self.needs_masks = any(getattr(t, "needs_masks", False) for t in self.sample_transforms)
+
+    def __call__(self, sample, *, rng, items):
+        for t in self.sample_transforms:
+            sample = t(sample, rng=rng, items=items)
+        image, target = sample.image, sample.target
+        for t in self.image_transforms:
+            image, target = t(image, target, rng=rng, representation=sample.representation)
+        return sample.replace(image=image, target=target, mask=None, object_ids=None)
+
+    def __repr__(self) -> str:
+        return f"SamplePipeline({self.sample_transforms!r}, {self.image_transforms!r})"
+
+
 def train_transforms(augment: str, options: Mapping[str, Any] | None = None
                      ) -> Callable | None:
     """The training transform of ``augment`` (``None`` for ``none``; see the module doc)."""
@@ -133,8 +157,8 @@ def train_transforms(augment: str, options: Mapping[str, Any] | None = None
         return None
     if names == ("flip",):
         return default_train_transforms()
-    missing = [n for n in names if n in ("paste", "reexpose")]
-    if missing:  # levers 2 and 3 land in the next commits
+    missing = [n for n in names if n == "paste"]
+    if missing:  # lever 2 lands in the next commit
         raise InputError(f"--augment: {', '.join(missing)} is not implemented yet")
     image_level: list = []
     if "jitter" in names:
@@ -142,7 +166,47 @@ def train_transforms(augment: str, options: Mapping[str, Any] | None = None
                                             opts.min_visible_fraction))
     if "flip" in names:
         image_level.append(RandomHorizontalFlip(0.5))
-    return Compose(image_level)
+    sample_level: list = []
+    if "reexpose" in names:
+        from .reexpose import RandomReExpose
+
+        sample_level.append(RandomReExpose(opts.reexpose_probability,
+                                           opts.reexpose_max_darken_stops,
+                                           opts.reexpose_max_iso_stops, opts.reexpose_max_iso))
+    if not sample_level:
+        return Compose(image_level)
+    return SamplePipeline(sample_level, image_level)
 
 
-__all__ = ["LEVERS", "AugmentOptions", "parse_augment", "levers", "train_transforms"]
+def augmentation_notes(dataset, augment: str) -> list[str]:
+    """One sentence per lever that is off (or partly off) on ``dataset``, for the run to say
+    once: copy-paste without instance masks, re-exposure without noise profiles or on rgb."""
+    names = levers(augment)
+    parts = list(getattr(dataset, "datasets", [dataset]))
+    notes = []
+    for ds in parts:
+        if not hasattr(ds, "has_mask"):
+            continue
+        n = len(ds)
+        if "paste" in names:
+            have = sum(ds.has_mask(i) for i in range(n))
+            if have < n:
+                notes.append(f"copy-paste {'is off' if have == 0 else 'is partly off'} on "
+                             f"{ds.root}: {n - have} of {n} items have no instance masks "
+                             "(masks/ID.png, format version 2); they neither give nor take "
+                             "objects")
+        if "reexpose" in names:
+            if ds.representation == "rgb":
+                notes.append(f"re-exposure is off on {ds.root}: rgb renditions are "
+                             "display-referred and are not re-exposed")
+                continue
+            have = sum(ds.noise_profile(i) is not None for i in range(n))
+            if have < n:
+                notes.append(f"re-exposure {'is off' if have == 0 else 'is partly off'} on "
+                             f"{ds.root}: {n - have} of {n} items have no noise profile "
+                             "(meta dng.noise_profile)")
+    return notes
+
+
+__all__ = ["LEVERS", "AugmentOptions", "SamplePipeline", "parse_augment", "levers",
+           "train_transforms", "augmentation_notes"]

@@ -381,12 +381,14 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
     if datasets is not None:
         train_ds, weights, mix, val_ds = datasets
     else:
-        from ..data.recipe import train_transforms
+        from ..data.recipe import augmentation_notes, train_transforms
         from ..data.spec import build_dataset
 
         transforms = train_transforms(cfg.augment, cfg.augment_options)  # issue 21, levers 1-3
         train_ds, weights, mix = build_dataset(cfg.data, representation, transforms=transforms,
                                                fill_policy=cfg.fill_policy, seed=cfg.seed)
+        for note in augmentation_notes(train_ds, cfg.augment) if ctx.is_main else ():
+            print(f"note: {note}", flush=True)
         val_ds = None
         if cfg.val:
             val_ds, _, _ = build_dataset(cfg.val, representation, fill_policy=cfg.fill_policy)
