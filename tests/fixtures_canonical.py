@@ -216,6 +216,7 @@ def make_masked_dataset(root: str | Path, n: int = 4, size: tuple[int, int] = (4
             meta["dng"] = {"noise_profile": [float(v) for v in noise_profile]}
         writer.write_item(item_id, mosaic=mosaic, cfa_pattern="RGGB", black_level=black,
                           white_level=white, camera=camera, objects=objects, meta=meta,
+                          rgb=_rgb_from_mosaic(mosaic, black, white),
                           instances=inst if with_masks else None)
     n_train = n - n // 4
     writer.finalize(ids, config={"fixture": "masked", "size": [H, W]}, seed=seed,

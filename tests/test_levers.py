@@ -196,3 +196,115 @@ def test_the_camera_vector_changes_as_the_settings_do(tmp_path):
     bare = RawDetectionDataset(make_masked_dataset(tmp_path / "np", n=2, noise_profile=None),
                                "packed", transforms=train_transforms("reexpose", opts))
     assert torch.equal(bare[0][2], RawDetectionDataset(tmp_path / "np", "packed")[0][2])
+
+
+# -- lever 2: copy-paste -------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def masked(tmp_path_factory):
+    from fixtures_canonical import make_masked_dataset
+
+    return make_masked_dataset(tmp_path_factory.mktemp("masked") / "ds", n=6, size=(48, 64))
+
+
+def _boxes_agree_with_mask(sample):
+    """Every box with a mask id is the bounding box of that id's pixels (halved for packed)."""
+    from detector.data.copy_paste import mask_box
+
+    scale = 0.5 if sample.representation == "packed" else 1.0
+    checked = 0
+    for box, o in zip(sample.target["boxes"].tolist(), sample.object_ids.tolist()):
+        if o > 0:
+            assert box == pytest.approx([v * scale for v in mask_box(sample.mask, o)]), o
+            checked += 1
+    return checked
+
+
+@pytest.mark.parametrize("representation", ["mosaic", "packed", "rgb"])
+def test_pasted_boxes_and_masks_agree(masked, representation):
+    from detector.data.copy_paste import RandomCopyPaste
+    from detector.data.dataset import RawDetectionDataset
+
+    ds = RawDetectionDataset(masked, representation)
+    t = RandomCopyPaste(probability=1.0, object_probability=0.7, max_shift_fraction=0.3)
+    pasted = 0
+    for i in range(len(ds)):
+        for seed in range(4):
+            before = ds.load_sample(i, with_mask=True)
+            after = t(before, rng=np.random.default_rng([seed, i]), items=ds)
+            assert len(after.target["boxes"]) == len(after.target["labels"]) \
+                == len(after.target["iscrowd"]) == len(after.object_ids)
+            assert _boxes_agree_with_mask(after) >= 1
+            pasted += len(after.object_ids) > len(before.object_ids)
+    assert pasted >= 10
+
+
+def test_paste_scales_by_the_exposure_ratio_and_keeps_the_phase(masked):
+    """Pasted photosites are the other capture's, moved by an even offset, times
+    H_target / H_source (ISO x t / N^2), clipped at white; the rest is untouched."""
+    from detector.data.copy_paste import exposure, paste
+    from detector.data.dataset import RawDetectionDataset
+
+    ds = RawDetectionDataset(masked, "mosaic")
+    tgt, src = ds.load_sample(0, with_mask=True), ds.load_sample(3, with_mask=True)
+    ratio = exposure(tgt.camera) / exposure(src.camera)
+    assert ratio != pytest.approx(1.0)
+    top, left = 2, -4
+    out = paste(tgt, src, src.object_ids.tolist(), (top, left), flip=False, min_visible=0.0)
+    region = out.mask > max(tgt.mask.max(), tgt.object_ids.max())
+    assert region.any()
+    ys, xs = np.nonzero(region)
+    want = (src.image[0, ys - top, xs - left] * ratio).clamp(max=1.0)
+    assert torch.allclose(out.image[0, ys, xs], want)
+    assert torch.equal(out.image[0][~torch.from_numpy(region)],
+                       tgt.image[0][~torch.from_numpy(region)])
+    assert (src.mask[ys - top, xs - left] > 0).all()
+    with pytest.raises(ValueError, match="even offset"):
+        paste(tgt, src, src.object_ids.tolist(), (1, 0), flip=False)
+
+
+def test_occluded_objects_shrink_become_ignore_regions_or_go():
+    from detector.data.copy_paste import paste
+    from detector.data.sample import ItemSample
+
+    H, W = 20, 40
+    mask = np.zeros((H, W), np.uint16)
+    mask[2:10, 2:12] = 1      # 80 px: will be fully covered -> dropped
+    mask[2:10, 20:30] = 2     # 80 px: 64 covered -> 16 left, 0.2 < 0.3 -> ignore
+    mask[12:18, 20:30] = 3    # 60 px: 30 covered -> box shrinks, stays a training box
+    src_mask = np.zeros((H, W), np.uint16)
+    src_mask[0:12, 0:14] = 5
+    src_mask[2:10, 20:28] = 6
+    src_mask[12:18, 20:25] = 7
+    cam = np.array([100.0, 0.01, 4.0, 35.0])
+    boxes = [[2, 2, 12, 10], [20, 2, 30, 10], [20, 12, 30, 18]]
+
+    def sample(m, ids, value):
+        return ItemSample(index=0, image=torch.full((1, H, W), value), target=target_of(
+            boxes, [1, 2, 3]), camera=cam, representation="mosaic", noise_profile=None,
+            level_span=4000.0, mask=m, object_ids=np.array(ids, np.int64))
+
+    out = paste(sample(mask, [1, 2, 3], 0.1), sample(src_mask, [5, 6, 7], 0.6), [5, 6, 7],
+                (0, 0), flip=False, min_visible=0.3)
+    assert out.target["labels"].tolist() == [2, 3, 1, 2, 3]
+    assert out.target["iscrowd"].tolist() == [1, 0, 0, 0, 0]
+    assert out.target["boxes"][:2].tolist() == [[28, 2, 30, 10], [25, 12, 30, 18]]
+    assert out.target["boxes"][2:].tolist() == [[0, 0, 14, 12], [20, 2, 28, 10],
+                                                [20, 12, 25, 18]]
+    assert _boxes_agree_with_mask(out) == 5
+
+
+def test_copy_paste_is_off_without_masks_and_says_so(tmp_path):
+    from detector.data.dataset import RawDetectionDataset
+    from detector.data.recipe import augmentation_notes
+    from fixtures_canonical import make_masked_dataset
+
+    root = make_masked_dataset(tmp_path / "nomask", n=3, with_masks=False)
+    spec = "paste,flip"
+    ds = RawDetectionDataset(root, "mosaic", transforms=train_transforms(
+        spec, {"paste_probability": 1.0}), seed=2)
+    notes = augmentation_notes(ds, spec)
+    assert len(notes) == 1 and "copy-paste is off" in notes[0] and "3 of 3" in notes[0]
+    flip_only = RawDetectionDataset(root, "mosaic", transforms=train_transforms("flip"), seed=2)
+    for i in range(3):  # only the flip's draws differ from none: the same coin decides
+        assert ds[i][1]["boxes"].shape == flip_only[i][1]["boxes"].shape

@@ -157,9 +157,6 @@ def train_transforms(augment: str, options: Mapping[str, Any] | None = None
         return None
     if names == ("flip",):
         return default_train_transforms()
-    missing = [n for n in names if n == "paste"]
-    if missing:  # lever 2 lands in the next commit
-        raise InputError(f"--augment: {', '.join(missing)} is not implemented yet")
     image_level: list = []
     if "jitter" in names:
         image_level.append(LargeScaleJitter(opts.jitter_scale_min, opts.jitter_scale_max,
@@ -167,6 +164,12 @@ def train_transforms(augment: str, options: Mapping[str, Any] | None = None
     if "flip" in names:
         image_level.append(RandomHorizontalFlip(0.5))
     sample_level: list = []
+    if "paste" in names:
+        from .copy_paste import RandomCopyPaste
+
+        sample_level.append(RandomCopyPaste(opts.paste_probability, opts.paste_object_probability,
+                                            opts.paste_max_shift_fraction,
+                                            opts.min_visible_fraction))
     if "reexpose" in names:
         from .reexpose import RandomReExpose
 
