@@ -308,3 +308,78 @@ def test_copy_paste_is_off_without_masks_and_says_so(tmp_path):
     flip_only = RawDetectionDataset(root, "mosaic", transforms=train_transforms("flip"), seed=2)
     for i in range(3):  # only the flip's draws differ from none: the same coin decides
         assert ds[i][1]["boxes"].shape == flip_only[i][1]["boxes"].shape
+
+
+# -- all levers: same seed, same bytes; resume; workers ------------------------------------
+
+ALL = "flip,jitter,paste,reexpose"
+ALL_ON = {"paste_probability": 1.0, "reexpose_probability": 1.0}
+
+
+def test_every_lever_draws_from_the_item_generator_only(masked):
+    """Two datasets, any order, 0 or 2 workers: the same items to the byte; another epoch
+    draws anew."""
+    from detector.data.dataset import RawDetectionDataset, collate
+
+    def items(workers=0, order=None, epoch=0):
+        ds = RawDetectionDataset(masked, "packed", transforms=train_transforms(ALL, ALL_ON),
+                                 seed=11)
+        ds.set_epoch(epoch)
+        order = order or list(range(len(ds)))
+        loader = torch.utils.data.DataLoader(ds, batch_size=None, sampler=order,
+                                             num_workers=workers)
+        got = {i: item for i, item in zip(order, loader)}
+        return [got[i] for i in range(len(ds))]
+
+    def same(a, b):
+        return all(torch.equal(x[0], y[0]) and torch.equal(x[2], y[2])
+                   and all(torch.equal(x[1][k], y[1][k]) for k in x[1]) for x, y in zip(a, b))
+
+    ref = items()
+    assert same(ref, items(order=[5, 2, 0, 4, 1, 3]))
+    assert same(ref, items(workers=2))
+    assert not same(ref, items(epoch=1))
+    plain = RawDetectionDataset(masked, "packed")
+    assert any(len(r[1]["boxes"]) > len(plain[i][1]["boxes"]) for i, r in enumerate(ref))
+    assert collate(ref[:2])[2].shape == (2, 4)
+
+
+class KillAt:
+    def __init__(self, epoch, step):
+        self.at = (epoch, step)
+
+    def on_step(self, epoch, step, losses):
+        if (epoch, step) == self.at:
+            raise KeyboardInterrupt("simulated kill")
+
+    def on_epoch_end(self, epoch, record):
+        return None
+
+
+def test_a_run_with_every_lever_repeats_its_bytes_and_resumes_to_the_same_weights(
+        masked, tmp_path, capsys):
+    from detector.checkpoint import load_checkpoint
+    from detector.engine.train import TrainConfig, train
+
+    tiny = {"box_batch_size_per_image": 16, "box_head_width": 32, "rpn_batch_size_per_image": 32,
+            "rpn_pre_nms_top_n_train": 100, "rpn_post_nms_top_n_train": 50}
+
+    def cfg(out):
+        return TrainConfig(data=[f"{masked}#train"], out=str(out), model="raw-cam",
+                           representation="packed", backbone="mobilenet_v3", epochs=2, batch=2,
+                           lr=0.005, warmup_iters=1, model_options=tiny, progress=False, seed=9,
+                           augment=ALL, augment_options=ALL_ON, ema_decay=0.9)
+
+    a = train(cfg(tmp_path / "a"))
+    b = train(cfg(tmp_path / "b"))
+    with pytest.raises(KeyboardInterrupt):
+        train(cfg(tmp_path / "c"), hooks=KillAt(epoch=1, step=1))
+    c = train(cfg(tmp_path / "c"), resume=True)
+    sa, sb, sc = (load_checkpoint(r.last_checkpoint) for r in (a, b, c))
+    for k in sa["state_dict"]:
+        assert torch.equal(sa["state_dict"][k], sb["state_dict"][k]), k
+        assert torch.equal(sa["state_dict"][k], sc["state_dict"][k]), k
+    for k in sa["ema"]["shadow"]:
+        assert torch.equal(sa["ema"]["shadow"][k], sc["ema"]["shadow"][k]), k
+    assert sa["train_config"]["augment"] == "paste,reexpose,jitter,flip"
+    assert "note:" not in capsys.readouterr().out  # masks and noise profiles on every item

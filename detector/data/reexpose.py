@@ -47,8 +47,9 @@ def missing_variance(x: torch.Tensor, s: torch.Tensor, o: torch.Tensor, exposure
 
     >>> float(missing_variance(torch.tensor(0.5), torch.tensor(1e-4), torch.tensor(0.0), 1.0, 2.0))
     0.0
-    >>> float(missing_variance(torch.tensor(0.5), torch.tensor(1e-4), torch.tensor(0.0), 0.5, 1.0))
-    2.5e-05
+    >>> v = missing_variance(torch.tensor(0.5), torch.tensor(1e-4), torch.tensor(0.0), 0.5, 1.0)
+    >>> round(float(v) * 1e5, 4)       # b S (1 - a) x' = 1e-4 x 0.5 x 0.5
+    2.5
     """
     a, b = float(exposure_factor), float(iso_factor)
     return b * s * (1.0 - a) * x.clamp_min(0.0) + o * (b * b - (a * b) ** 2)

@@ -24,14 +24,22 @@ preset: 9 runs x (12 x 3.7 min + 0.5 min) = about 7.5 h of one core, 3.8 h with 
 ``detector experiment table1 ... --threads 1`` processes sharing the experiment.
 ``benchmarks/bench_model.py --only step-cost`` measures a step against the backbone's.
 
+``cpu-small-levers`` is ``cpu-small`` with every lever of issue 21 on (copy-paste,
+re-exposure, large-scale jitter, flip: :mod:`detector.data.recipe`; weight averaging with
+decay 0.998: :mod:`detector.engine.ema`), at the levers' default options. It names the
+recipe to measure, not a measured result: the levers alone and together are compared with
+``cpu-small`` in ``results/generalisation/`` once they have been run.
+
 >>> get_preset("cpu-small").recipe["backbone"]
 'resnet18'
 >>> sorted(PRESETS)
-['cpu-small', 'paper', 'smoke']
+['cpu-small', 'cpu-small-levers', 'paper', 'smoke']
+>>> get_preset("cpu-small-levers").recipe["augment"]
+'paste,reexpose,jitter,flip'
 >>> get_preset("gpu")
 Traceback (most recent call last):
 ...
-rawsight_format.errors.InputError: unknown preset 'gpu'; presets: cpu-small, paper, smoke
+rawsight_format.errors.InputError: unknown preset 'gpu'; presets: cpu-small, cpu-small-levers, paper, smoke
 """
 
 from __future__ import annotations
@@ -119,6 +127,22 @@ PRESETS: dict[str, Preset] = {
 }
 
 
+def variant(base: Preset, name: str, description: str, **changes: Any) -> Preset:
+    """``base`` with some recipe keys changed (``changes``), under another name."""
+    recipe = copy.deepcopy(dict(base.recipe))
+    recipe.update(copy.deepcopy(changes))
+    return Preset(name=name, description=description, recipe=recipe, data_size=base.data_size,
+                  notes=base.notes)
+
+
+PRESETS["cpu-small-levers"] = variant(
+    PRESETS["cpu-small"], "cpu-small-levers",
+    "cpu-small with issue 21's levers: copy-paste from instance masks and re-exposure in raw "
+    "(each on half the images), large-scale jitter 0.3-2.0, flip, and an EMA of the weights "
+    "(decay 0.998, evaluated and saved beside them)",
+    augment="paste,reexpose,jitter,flip", augment_options={}, ema_decay=0.998)
+
+
 def get_preset(name: str) -> Preset:
     """The preset called ``name`` (a clear :class:`InputError` for an unknown one)."""
     try:
@@ -147,5 +171,5 @@ def kind_train_fields(recipe: Mapping[str, Any], kind: str) -> dict[str, Any]:
     return fields
 
 
-__all__ = ["Preset", "PRESETS", "get_preset", "kind_train_fields", "PER_RUN_FIELDS",
+__all__ = ["Preset", "PRESETS", "get_preset", "variant", "kind_train_fields", "PER_RUN_FIELDS",
            "RUNTIME_FIELDS", "RECIPE_EXTRA_KEYS", "CPU_SMALL_EPOCHS"]
