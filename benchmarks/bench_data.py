@@ -7,6 +7,10 @@
    with one worker process), for a prepared-PASCAL-RAW-like dataset (400 x 600 float32
    .npy) and a synthetic one (400 x 600 DNG), per representation; target at least 10x the
    fastest CPU training step rate (R18-FPN, ~0.36 s per image: 2.8 images/s).
+4. The cost of issue 21's levers per image (``--only levers``): milliseconds per item on a
+   benchmark-sized (200 x 300) dataset with instance masks and noise profiles, packed,
+   for flip alone (today's default), each lever with flip, and all of them, side by side;
+   paste and reexpose at their default probability 0.5 and always on.
 
 Run: ``.venv/bin/python benchmarks/bench_data.py`` (prints figures; about a minute).
 """
@@ -112,6 +116,36 @@ def bench_loading() -> None:
                 print()
 
 
+def bench_levers() -> None:
+    import torch
+    from fixtures_canonical import make_masked_dataset
+
+    from detector.data.dataset import RawDetectionDataset
+    from detector.data.recipe import train_transforms
+
+    torch.set_num_threads(1)
+    always = {"paste_probability": 1.0, "reexpose_probability": 1.0}
+    cases = [("flip (today)", "flip", {}), ("jitter,flip", "jitter,flip", {}),
+             ("paste,flip", "paste,flip", {}), ("paste,flip p=1", "paste,flip", always),
+             ("reexpose,flip", "reexpose,flip", {}),
+             ("reexpose,flip p=1", "reexpose,flip", always),
+             ("all four", "flip,jitter,paste,reexpose", {}),
+             ("all four p=1", "flip,jitter,paste,reexpose", always)]
+    print("issue 21 levers, packed 4 x 100 x 150 (200 x 300 mosaic), ms per image in-process")
+    with tempfile.TemporaryDirectory() as tmp:
+        root = make_masked_dataset(Path(tmp) / "masked", n=16, size=(200, 300))
+        base = None
+        for name, spec, opts in cases:
+            ds = RawDetectionDataset(root, "packed", transforms=train_transforms(spec, opts))
+            ms = 1e3 / _rate(ds, n_epochs=3)
+            base = base or ms
+            print(f"  {name:20s} {ms:7.2f} ms   {ms / base:5.2f} x flip")
+
+
 if __name__ == "__main__":
-    bench_downsample()
-    bench_loading()
+    if "--only" in sys.argv and sys.argv[-1] == "levers":
+        bench_levers()
+    else:
+        bench_downsample()
+        bench_loading()
+        bench_levers()

@@ -106,10 +106,11 @@ def paste(sample: ItemSample, source: ItemSample, object_ids: Sequence[int],
         src_mask = src_mask[:, ::-1] if rep == "rgb" else flip_horizontal(src_mask)
     moved_sites = _shifted(src_sites, top, left, Hm, Wm)
     moved_mask = _shifted(np.ascontiguousarray(src_mask), top, left, Hm, Wm)
-    total = np.bincount(source.mask.ravel(), minlength=65536)
-    inside = np.bincount(moved_mask.ravel(), minlength=65536)
+    top_id = int(source.mask.max(initial=0)) + 1
+    total = np.bincount(source.mask.ravel(), minlength=top_id)
+    inside = np.bincount(moved_mask.ravel(), minlength=top_id)
     kept = [int(o) for o in object_ids
-            if o > 0 and inside[o] > 0 and inside[o] >= min_visible * total[o]]
+            if 0 < o < top_id and inside[o] > 0 and inside[o] >= min_visible * total[o]]
     if not kept:
         return sample
     region = np.isin(moved_mask, kept)
@@ -147,8 +148,9 @@ def _occlude(sample: ItemSample, region: np.ndarray, min_visible: float
     """This image's target and box ids after ``region`` is covered (module doc), and its
     mask with the covered pixels set to 0."""
     mask = sample.mask
-    before = np.bincount(mask.ravel(), minlength=65536)
-    after = np.bincount(mask[~region].ravel(), minlength=65536)
+    top_id = max(int(mask.max(initial=0)), int(np.max(sample.object_ids, initial=0))) + 1
+    before = np.bincount(mask.ravel(), minlength=top_id)
+    after = np.bincount(mask[~region].ravel(), minlength=top_id)
     uncovered = np.where(region, 0, mask).astype(mask.dtype)
     scale = 0.5 if sample.representation == "packed" else 1.0
     target = dict(sample.target)

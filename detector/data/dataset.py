@@ -17,6 +17,12 @@ Each item is ``(image, target, camera)``:
 
 All meta files are read and checked when the dataset is built, so a bad dataset fails
 early with one sentence naming the file; images are read per item.
+
+A transform with ``takes_sample = True`` (the copy-paste / re-exposure pipeline of
+:mod:`detector.data.recipe`) gets the whole item as a :class:`detector.data.sample.
+ItemSample` (camera settings, NoiseProfile, level span, instance mask when it
+``needs_masks``) and the dataset itself (to load the other image of a copy-paste); the
+camera vector it returns is the item's ``camera``.
 """
 
 from __future__ import annotations
@@ -409,9 +415,6 @@ class RawDetectionDataset(Dataset):
         path = mask_path(self.root, m, str(m["_path"]))
         mask = read_mask(path, m["width"], m["height"])
         ids = np.array([int(o["id"]) for o in m["objects"]], dtype=np.int64)
-        if len(ids) != len(self.annotation(i).objects):
-            raise InputError(f"{m['_path']}: {len(ids)} objects, but "
-                             f"{self.ids[i]}.xml has {len(self.annotation(i).objects)}")
         return mask, ids
 
     def load_sample(self, i: int, with_mask: bool = False):
@@ -421,6 +424,9 @@ class RawDetectionDataset(Dataset):
         image, target = self._image_and_target(i)
         m = self._metas[i]
         found = self.instance_mask(i) if with_mask else None
+        if found is not None and len(found[1]) != len(target["boxes"]):
+            raise InputError(f"{m['_path']}: {len(found[1])} objects, but "
+                             f"annotations/{self.ids[i]}.xml has {len(target['boxes'])}")
         return ItemSample(index=i, image=image, target=target,
                           camera=self._cameras[i].astype(np.float64),
                           representation=self.representation,

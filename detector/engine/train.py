@@ -15,12 +15,16 @@
                            scheduler, RNG states, history): what --resume continues
       best.pt              weights-only checkpoint of the best epoch (validation
                            ``best_metric``, or the lowest mean training loss without --val)
+      ema.pt, best-ema.pt  with ``ema_decay``: the weight average after the last epoch and
+                           at its best validation (:mod:`detector.engine.ema`)
 
 Reproducibility (same seed, same bytes on the CPU): the data order of epoch ``e`` is a
 permutation (or, for weighted mixes, a weighted draw) from a ``torch.Generator`` seeded
 with ``(seed, e)``; augmentation draws from per-item numpy generators seeded with
 ``(seed, e, index)`` (:class:`detector.data.dataset.RawDetectionDataset`); torch's global
 RNG (used by torchvision's RPN/RoI samplers) is seeded once and saved in every checkpoint.
+``augment`` names the levers (:mod:`detector.data.recipe`: paste, reexpose, jitter, flip),
+all drawn from those per-item generators.
 With ``per_image_sampling`` (always on under ``torchrun``) the loss samplers instead draw
 per image from a seed of ``(seed, epoch, position)`` (:mod:`detector.model.sampling`), so
 that one process and N processes sample alike. A run killed at any point and resumed with ``resume=True``
