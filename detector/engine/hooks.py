@@ -4,6 +4,8 @@
 - :class:`CameraBranchStats`: the camera branch's gradient norm and gate spread per step;
 - :class:`NonFiniteLossGuard`: stops the run at the first NaN/inf loss;
 - :class:`Validation`: mAP on the validation data every ``val_every`` epochs;
+- :class:`detector.engine.ema.EmaHook` (with ``ema_decay``): the weight average, updated
+  after every step, validated beside the weights, saved as ``ema.pt`` / ``best-ema.pt``;
 - :class:`EpochTimer`: the epoch's seconds (validation included);
 - :class:`BestCheckpoint`: ``best.pt``, the best epoch so far;
 - :class:`Checkpoint`: ``last.pt`` after every epoch (what ``--resume`` continues);
@@ -35,6 +37,9 @@ CAMERA_KEYS_LOGGED = ("camera_grad_norm", "gate_min", "gate_mean", "gate_max")
 METRICS_COLUMNS = ("epoch", "iterations", "lr", "loss", *LOSS_KEYS,
                    *(f"val_{k}" for k in METRIC_KEYS), *CAMERA_KEYS_LOGGED, "seconds",
                    "val_seconds")
+#: metrics.csv columns of the weight average (:mod:`detector.engine.ema`), after the
+#: ``val_*`` ones, present only in runs that keep one.
+EMA_METRIC_COLUMNS = tuple(f"val_ema_{k}" for k in METRIC_KEYS)
 
 
 class NonFiniteLossError(InputError):
@@ -101,6 +106,27 @@ class NonFiniteLossGuard(HookBase):
             "check those images")
 
 
+def validation_due(trainer) -> bool:
+    """Whether the epoch just done is validated: every ``val_every``-th and the last."""
+    done, cfg = trainer.epoch + 1, trainer.cfg
+    return done % cfg.val_every == 0 or done == cfg.epochs
+
+
+def validation_metrics(model, val_ds, trainer) -> dict[str, float] | None:
+    """``{"map_50": .., "map_75": .., "map": ..}`` of ``model`` on ``val_ds`` (every rank
+    infers its share; ``None`` on ranks other than 0)."""
+    from .distributed import gathered_inference
+    from .evaluate import evaluate_detections
+
+    found = gathered_inference(model, val_ds, trainer.ctx, device=trainer.device,
+                               batch_size=trainer.cfg.batch, workers=trainer.cfg.workers)
+    if found is None:
+        return None
+    gts, dets, cams = found
+    m = evaluate_detections(gts, dets, cameras=cams)
+    return {k: m["overall"][k] for k in METRIC_KEYS}
+
+
 class Validation(HookBase):
     """mAP of the model on ``val_ds`` after every ``val_every``-th epoch and the last
     (``val_map_50``, ... and ``val_seconds`` in the record; rank 0 evaluates)."""
@@ -109,25 +135,18 @@ class Validation(HookBase):
         self.val_ds = val_ds
 
     def due(self, trainer) -> bool:
-        done, cfg = trainer.epoch + 1, trainer.cfg
-        return done % cfg.val_every == 0 or done == cfg.epochs
+        return validation_due(trainer)
 
     def after_epoch(self, trainer) -> None:
-        from .distributed import broadcast, gathered_inference
-        from .evaluate import evaluate_detections
+        from .distributed import broadcast
 
         if not self.due(trainer):
             return
         t_val = time.time()
-        cfg, record = trainer.cfg, dict(trainer.record)
-        found = gathered_inference(trainer.model, self.val_ds, trainer.ctx,
-                                   device=trainer.device, batch_size=cfg.batch,
-                                   workers=cfg.workers)
-        if found is not None:  # rank 0
-            gts, dets, cams = found
-            m = evaluate_detections(gts, dets, cameras=cams)
-            for k in METRIC_KEYS:
-                record[f"val_{k}"] = m["overall"][k]
+        record = dict(trainer.record)
+        m = validation_metrics(trainer.model, self.val_ds, trainer)
+        if m is not None:  # rank 0
+            record.update({f"val_{k}": v for k, v in m.items()})
             record["val_seconds"] = round(time.time() - t_val, 3)
         trainer.record.update(broadcast(record, trainer.ctx))
 
@@ -198,15 +217,27 @@ class Checkpoint(HookBase):
         trainer.checkpointed_epoch = trainer.epoch + 1
 
 
+def metrics_columns(history: list[dict]) -> list[str]:
+    """The columns of ``metrics.csv``: :data:`METRICS_COLUMNS`, with
+    :data:`EMA_METRIC_COLUMNS` after the ``val_*`` ones when a record has them.
+
+    >>> metrics_columns([{"val_ema_map_50": 0.5}])[10:14]
+    ['val_map', 'val_ema_map_50', 'val_ema_map_75', 'val_ema_map']
+    """
+    ema = [k for k in EMA_METRIC_COLUMNS if any(k in rec for rec in history)]
+    cut = METRICS_COLUMNS.index(f"val_{METRIC_KEYS[-1]}") + 1
+    return [*METRICS_COLUMNS[:cut], *ema, *METRICS_COLUMNS[cut:]]
+
+
 def write_metrics_csv(path: Path, history: list[dict]) -> None:
-    """``metrics.csv``: one row per epoch record, :data:`METRICS_COLUMNS` (empty: not
+    """``metrics.csv``: one row per epoch record, :func:`metrics_columns` (empty: not
     measured)."""
+    cols = metrics_columns(history)
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(METRICS_COLUMNS), extrasaction="ignore",
-                       lineterminator="\n")
+    w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
     for rec in history:
-        w.writerow({k: ("" if rec.get(k) is None else rec.get(k)) for k in METRICS_COLUMNS})
+        w.writerow({k: ("" if rec.get(k) is None else rec.get(k)) for k in cols})
     atomic_write_text(path, buf.getvalue())
 
 
@@ -289,4 +320,5 @@ class Logging(HookBase):
 
 __all__ = ["Hooks", "Callbacks", "CameraBranchStats", "NonFiniteLossGuard", "NonFiniteLossError",
            "Validation", "EpochTimer", "BestCheckpoint", "Checkpoint", "Logging", "better",
-           "write_metrics_csv", "tensorboard_writer", "CAMERA_KEYS_LOGGED", "METRICS_COLUMNS"]
+           "write_metrics_csv", "metrics_columns", "tensorboard_writer", "validation_due",
+           "validation_metrics", "CAMERA_KEYS_LOGGED", "METRICS_COLUMNS", "EMA_METRIC_COLUMNS"]

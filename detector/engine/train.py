@@ -15,12 +15,16 @@
                            scheduler, RNG states, history): what --resume continues
       best.pt              weights-only checkpoint of the best epoch (validation
                            ``best_metric``, or the lowest mean training loss without --val)
+      ema.pt, best-ema.pt  with ``ema_decay``: the weight average after the last epoch and
+                           at its best validation (:mod:`detector.engine.ema`)
 
 Reproducibility (same seed, same bytes on the CPU): the data order of epoch ``e`` is a
 permutation (or, for weighted mixes, a weighted draw) from a ``torch.Generator`` seeded
 with ``(seed, e)``; augmentation draws from per-item numpy generators seeded with
 ``(seed, e, index)`` (:class:`detector.data.dataset.RawDetectionDataset`); torch's global
 RNG (used by torchvision's RPN/RoI samplers) is seeded once and saved in every checkpoint.
+``augment`` names the levers (:mod:`detector.data.recipe`: paste, reexpose, jitter, flip),
+all drawn from those per-item generators.
 With ``per_image_sampling`` (always on under ``torchrun``) the loss samplers instead draw
 per image from a seed of ``(seed, epoch, position)`` (:mod:`detector.model.sampling`), so
 that one process and N processes sample alike. A run killed at any point and resumed with ``resume=True``
@@ -253,19 +257,23 @@ def open_run(cfg: TrainConfig, resume: bool, given: set[str] | None, ctx: DistCo
     return resume_config(ckpt["train_config"], cfg, given).resolved(), ckpt
 
 
-def load_data(cfg: TrainConfig, datasets: tuple | None):
+def load_data(cfg: TrainConfig, datasets: tuple | None, announce: bool = False):
     """``(train_ds, weights, mix, val_ds)``: ``datasets`` as given, or built from
-    ``cfg.data`` / ``cfg.val`` on ``cfg.representation``; checked."""
+    ``cfg.data`` / ``cfg.val`` on ``cfg.representation`` with the training augmentation
+    ``cfg.augment`` (:mod:`detector.data.recipe`; with ``announce``, a note for each lever
+    the data leaves off); checked."""
     rep = cfg.representation
     if datasets is not None:
         train_ds, weights, mix, val_ds = datasets
     else:
-        from ..data.augment import default_train_transforms
+        from ..data.recipe import augmentation_notes, train_transforms
         from ..data.spec import build_dataset
 
-        transforms = default_train_transforms() if cfg.augment == "flip" else None
+        transforms = train_transforms(cfg.augment, cfg.augment_options)
         train_ds, weights, mix = build_dataset(cfg.data, rep, transforms=transforms,
                                                fill_policy=cfg.fill_policy, seed=cfg.seed)
+        for note in augmentation_notes(train_ds, cfg.augment) if announce else ():
+            print(f"note: {note}", flush=True)
         val_ds = None
         if cfg.val:
             val_ds, _, _ = build_dataset(cfg.val, rep, fill_policy=cfg.fill_policy)
@@ -362,6 +370,10 @@ def standard_hooks(cfg: TrainConfig, ctx: DistContext, val_ds, hooks: Hooks | No
     chain: list[HookBase] = [CameraBranchStats(), NonFiniteLossGuard(out / "last.pt")]
     if val_ds is not None:
         chain.append(Validation(val_ds))
+    if cfg.ema_decay is not None:  # after the validation (val_ema_* beside val_*)
+        from .ema import EmaHook
+
+        chain.append(EmaHook(out, cfg.ema_decay, cfg.ema_warmup_steps, cfg.best_metric, val_ds))
     chain += [EpochTimer(), BestCheckpoint(out / "best.pt", has_val=val_ds is not None),
               Checkpoint(out / "last.pt"), Logging(out, progress=cfg.progress and ctx.is_main)]
     if hooks is not None:
@@ -402,7 +414,7 @@ def train(cfg: TrainConfig, *, resume: bool = False, given: set[str] | None = No
 
     ctx = context_from_env()
     cfg, ckpt = open_run(cfg, resume, given, ctx)
-    train_ds, weights, mix, val_ds = load_data(cfg, datasets)
+    train_ds, weights, mix, val_ds = load_data(cfg, datasets, announce=ctx.is_main)
     steps_per_epoch = math.ceil(int(cfg.samples_per_epoch or len(train_ds)) / cfg.batch)
     cfg = cfg.resolved(steps_per_epoch)
     check_global_batch(ctx, cfg.batch)
