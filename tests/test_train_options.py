@@ -72,6 +72,7 @@ def test_the_levers_by_flag_by_set_and_by_preset():
     (("--set", "augment=flip,spin"), "unknown lever 'spin'"),
     (("--set", "augment_options.jitter_scale_min=3"), "jitter scales must be 0 < min <= max"),
     (("--set", "ema_decay=1.0"), "--ema-decay must be in \\(0, 1\\)"),
+    (("--ema-warmup-steps", "-1"), "--ema-warmup-steps must be an integer >= 0"),
 ])
 def test_bad_levers_are_refused(argv, message):
     if message is None:  # argparse's own refusal (exit 2 with the sentence)

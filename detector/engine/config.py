@@ -116,8 +116,9 @@ class TrainConfig:
                                             and math.isfinite(c.ema_decay)
                                             and 0 < c.ema_decay < 1):
             raise InputError(f"--ema-decay must be in (0, 1), got {c.ema_decay}")
-        if int(c.ema_warmup_steps) < 0:
-            raise InputError("--ema-warmup-steps must be >= 0")
+        w = c.ema_warmup_steps
+        if isinstance(w, bool) or not isinstance(w, int) or w < 0:
+            raise InputError(f"--ema-warmup-steps must be an integer >= 0, got {w!r}")
         if not (math.isfinite(c.camera_lr_factor) and c.camera_lr_factor > 0):
             raise InputError(f"--camera-lr-factor must be a positive number, got "
                              f"{c.camera_lr_factor}")

@@ -221,8 +221,10 @@ def metrics_columns(history: list[dict]) -> list[str]:
     """The columns of ``metrics.csv``: :data:`METRICS_COLUMNS`, with
     :data:`EMA_METRIC_COLUMNS` after the ``val_*`` ones when a record has them.
 
-    >>> metrics_columns([{"val_ema_map_50": 0.5}])[10:14]
-    ['val_map', 'val_ema_map_50', 'val_ema_map_75', 'val_ema_map']
+    >>> metrics_columns([{k: 0.5 for k in EMA_METRIC_COLUMNS}])[10:15]
+    ['val_map', 'val_ema_map_50', 'val_ema_map_75', 'val_ema_map', 'camera_grad_norm']
+    >>> metrics_columns([{"loss": 1.0}]) == list(METRICS_COLUMNS)
+    True
     """
     ema = [k for k in EMA_METRIC_COLUMNS if any(k in rec for rec in history)]
     cut = METRICS_COLUMNS.index(f"val_{METRIC_KEYS[-1]}") + 1
