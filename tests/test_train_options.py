@@ -9,6 +9,7 @@ import pytest
 
 from detector.cli import build_parser
 from detector.commands.train import TRAIN_OPTIONS, config_from_args
+from detector.data.recipe import AugmentOptions
 from detector.engine.config import TrainConfig
 from detector.engine.trainer import HookBase, TrainerBase
 from detector.errors import InputError
@@ -44,11 +45,55 @@ def test_flags_override_the_preset_and_keep_its_model_options():
     assert {"epochs", "model_options", "backbone"} <= given
 
 
+def test_the_levers_by_flag_by_set_and_by_preset():
+    by_flags, given = config_of("--data", "d", "--augment", "flip,jitter", "--jitter-scale-min",
+                                "0.5", "--paste-probability", "1", "--ema-decay", "0.99",
+                                "--ema-warmup-steps", "7")
+    by_set, _ = config_of("--data", "d", "--set", "augment=jitter,flip", "--set",
+                          "augment_options.jitter_scale_min=0.5", "--set",
+                          "augment_options.paste_probability=1.0", "--set", "ema_decay=0.99",
+                          "--set", "ema_warmup_steps=7")
+    assert by_flags.augment == "jitter,flip"  # canonical order
+    assert by_flags.augment_options == {"jitter_scale_min": 0.5, "paste_probability": 1.0}
+    assert (by_flags.ema_decay, by_flags.ema_warmup_steps) == (0.99, 7)
+    assert by_flags == by_set and {"augment", "augment_options", "ema_decay"} <= given
+    levers, _ = config_of("--data", "d", "--preset", "cpu-small-levers", "--reexpose-max-iso",
+                          "3200")
+    assert (levers.augment, levers.ema_decay) == ("paste,reexpose,jitter,flip", 0.998)
+    assert levers.augment_options == {"reexpose_max_iso": 3200.0}
+    assert levers.model_options["box_batch_size_per_image"] == 64  # cpu-small's, kept
+    plain, given = config_of("--data", "d")
+    assert (plain.augment, plain.augment_options, plain.ema_decay) == ("flip", {}, None)
+    assert "augment_options" not in given
+
+
+@pytest.mark.parametrize("argv, message", [
+    (("--augment", "flip,spin"), None),
+    (("--set", "augment=flip,spin"), "unknown lever 'spin'"),
+    (("--set", "augment_options.jitter_scale_min=3"), "jitter scales must be 0 < min <= max"),
+    (("--set", "ema_decay=1.0"), "--ema-decay must be in \\(0, 1\\)"),
+    (("--ema-warmup-steps", "-1"), "--ema-warmup-steps must be an integer >= 0"),
+])
+def test_bad_levers_are_refused(argv, message):
+    if message is None:  # argparse's own refusal (exit 2 with the sentence)
+        with pytest.raises(SystemExit):
+            config_of("--data", "d", *argv)
+        return
+    cfg, _ = config_of("--data", "d", *argv)
+    with pytest.raises(InputError, match=message):
+        cfg.resolved()
+
+
 @pytest.mark.parametrize("argv, message", [
     (("--lr", "0.1", "--set", "lr=0.2"), "--set lr and --lr both set lr"),
     (("--set", "epochs=ten"), "--set epochs='ten': expected an integer"),
     (("--set", "learning_rate=0.1"), "unknown setting 'learning_rate'"),
-    (("--set", "model_options.fpn_width=64"), "only model_options.NAME takes a sub-key"),
+    (("--set", "model_options.fpn_width=64"), "'fpn_width' is not one of the model_options.NAME"),
+    (("--set", "lr.x=1"), "only model_options.NAME and augment_options.NAME take a sub-key"),
+    (("--set", "augment_options.jitter_min=0.5"),
+     "'jitter_min' is not one of the augment_options.NAME"),
+    (("--set", "augment_options.jitter_scale_min=small"),
+     "--set augment_options.jitter_scale_min='small': expected a number"),
     (("--set", "out=elsewhere"), "the run folder is --out"),
 ])
 def test_bad_set_is_one_clear_sentence(argv, message):
@@ -58,12 +103,18 @@ def test_bad_set_is_one_clear_sentence(argv, message):
 
 def test_every_option_fills_a_real_setting():
     fields = {f.name for f in dataclasses.fields(TrainConfig)}
-    knobs = {f.name for f in dataclasses.fields(ModelConfig) if f.init}
+    subs = {"model_options": {f.name for f in dataclasses.fields(ModelConfig) if f.init},
+            "augment_options": {f.name for f in dataclasses.fields(AugmentOptions)}}
     for opt in TRAIN_OPTIONS:
         if opt.target is None:
             continue
         top, _, sub = opt.target.partition(".")
-        assert top in fields and (not sub or (top == "model_options" and sub in knobs)), opt
+        assert top in fields and (not sub or sub in subs.get(top, ())), opt
+    # every augmentation option has its flag, declared once
+    targets = [o.target for o in TRAIN_OPTIONS if o.target]
+    assert {t.partition(".")[2] for t in targets if t.startswith("augment_options.")} \
+        == subs["augment_options"]
+    assert len(targets) == len(set(targets))
 
 
 def test_the_cli_offers_the_kinds_of_the_table():

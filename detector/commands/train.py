@@ -1,9 +1,10 @@
 """``detector train --data SPEC... --model KIND --out runs/NAME``: train a detector.
 
 Every option is declared once, in :data:`TRAIN_OPTIONS`: its flag, the setting it fills
-(a :class:`~detector.engine.config.TrainConfig` field or ``model_options.NAME``, a
-:class:`~detector.model.ModelConfig` knob) and its argparse keywords. A setting is taken
-from, in order of precedence: its flag or ``--set KEY=VALUE`` (both for one setting is an
+(a :class:`~detector.engine.config.TrainConfig` field, ``model_options.NAME``, a
+:class:`~detector.model.ModelConfig` knob, or ``augment_options.NAME``, a
+:class:`~detector.data.recipe.AugmentOptions` field) and its argparse keywords. A setting
+is taken from, in order of precedence: its flag or ``--set KEY=VALUE`` (both for one setting is an
 error), the ``--preset`` recipe, the TrainConfig default.
 """
 
@@ -45,9 +46,31 @@ def _float_list(text: str) -> list[list[float]]:
     return [[v] for v in sizes]
 
 
+def _finite_float(text: str) -> float:
+    import math
+
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return v
+
+
+def _augment(text: str) -> str:
+    from ..data.recipe import parse_augment
+
+    try:
+        return parse_augment(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 class TrainOption(NamedTuple):
     """One ``detector train`` option: ``flag``, the setting it fills (``target``: a TrainConfig
-    field or ``model_options.NAME``; ``None``: a command option, its value under ``dest``)
+    field, ``model_options.NAME`` or ``augment_options.NAME``; ``None``: a command option,
+    its value under ``dest``)
     and its argparse keywords (``default`` is ``None`` unless given: not set)."""
 
     flag: str
@@ -108,8 +131,43 @@ TRAIN_OPTIONS: tuple[TrainOption, ...] = (
          help="raw-cam fusion: multiply (the paper's) or film (scale and shift)"),
     _opt("--no-attention", "attention", action="store_const", const=False,
          help="raw-cam: drop the camera branch's self-attention"),
-    _opt("--augment", "augment", choices=("flip", "none"),
-         help="training augmentation (default flip: Bayer-phase-preserving h-flip)"),
+    _opt("--augment", "augment", type=_augment, metavar="LEVERS",
+         help="training augmentation: none, or a comma-separated set of paste (copy-paste of "
+              "masked objects in linear raw), reexpose (a darker or higher-ISO capture with "
+              "the missing sensor noise), jitter (large-scale jitter, Bayer phase kept), flip "
+              "(phase-preserving h-flip); applied in that order (default flip)"),
+    _opt("--min-visible-fraction", "augment_options.min_visible_fraction", type=_finite_float,
+         help="boxes with less of their area left in view (cut by the frame or covered by a "
+              "pasted object) become ignore regions (default 0.3)"),
+    _opt("--jitter-scale-min", "augment_options.jitter_scale_min", type=_finite_float,
+         help="jitter: smallest resize factor of the image sides (default 0.3)"),
+    _opt("--jitter-scale-max", "augment_options.jitter_scale_max", type=_finite_float,
+         help="jitter: largest resize factor of the image sides (default 2.0)"),
+    _opt("--paste-probability", "augment_options.paste_probability", type=_finite_float,
+         help="paste: share of images that receive objects (default 0.5)"),
+    _opt("--paste-object-probability", "augment_options.paste_object_probability",
+         type=_finite_float,
+         help="paste: probability of each object of the other image (default 0.5; at least "
+              "one is pasted)"),
+    _opt("--paste-max-shift-fraction", "augment_options.paste_max_shift_fraction",
+         type=_finite_float,
+         help="paste: largest shift of the pasted objects as a fraction of the frame's sides "
+              "(default 0.25)"),
+    _opt("--reexpose-probability", "augment_options.reexpose_probability", type=_finite_float,
+         help="reexpose: share of images re-exposed (default 0.5)"),
+    _opt("--reexpose-max-darken-stops", "augment_options.reexpose_max_darken_stops",
+         type=_finite_float,
+         help="reexpose: largest shortening of the exposure time, in stops (default 2)"),
+    _opt("--reexpose-max-iso-stops", "augment_options.reexpose_max_iso_stops",
+         type=_finite_float, help="reexpose: largest ISO increase, in stops (default 2)"),
+    _opt("--reexpose-max-iso", "augment_options.reexpose_max_iso", type=_finite_float,
+         help="reexpose: never raise the ISO above this (default: no limit)"),
+    _opt("--ema-decay", "ema_decay", type=_finite_float, metavar="D",
+         help="keep an exponential moving average of the weights with this decay per step "
+              "(e.g. 0.998), evaluated beside the raw weights (metrics.csv val_ema_*) and "
+              "saved as ema.pt and best-ema.pt (default: off)"),
+    _opt("--ema-warmup-steps", "ema_warmup_steps", type=int, metavar="N",
+         help="EMA warm-up: the decay of update n is D (1 - exp(-n / N)) (default 300)"),
     _opt("--train-difficult", "train_difficult", action="store_const", const=True,
          help="train on boxes marked difficult as ordinary boxes (default: ignore regions, "
               "neither positive nor negative, as evaluation ignores them)"),
@@ -148,12 +206,12 @@ TRAIN_OPTIONS: tuple[TrainOption, ...] = (
     _opt("--resume", None, action="store_true",
          help="continue the run in --out from its last.pt (same settings)"),
     _opt("--preset", None, metavar="NAME",
-         help="start from an experiment recipe (smoke, cpu-small, paper: see 'detector "
-              "experiment table1 --help'); options given here override it"),
+         help="start from an experiment recipe (smoke, cpu-small, cpu-small-levers, paper: "
+              "see 'detector experiment table1 --help'); options given here override it"),
     _opt("--set", None, dest="overrides", action="append", metavar="KEY=VALUE",
          help="set any training setting, e.g. --set lr=0.005 --set "
-              "model_options.fpn_channels=128 (repeatable; a setting's own flag and --set "
-              "may not both give it)"),
+              "model_options.fpn_channels=128 --set augment_options.jitter_scale_min=0.5 "
+              "(repeatable; a setting's own flag and --set may not both give it)"),
     _opt("--threads", None, type=_positive_int,
          help="torch CPU threads (default: torch's, one per core); use 1 when other jobs "
               "share the CPU"),
@@ -203,7 +261,8 @@ def preset_fields(name: str, model: str) -> dict:
 
 def given_settings(args: argparse.Namespace) -> dict[str, Any]:
     """``{setting: value}`` of every setting the command line gives, by flag or ``--set``
-    (``model_options.NAME`` keys for model knobs)."""
+    (``model_options.NAME`` keys for model knobs, ``augment_options.NAME`` for the levers'
+    options)."""
     from ..engine.config import parse_set
 
     flags = {o.target: getattr(args, o.dest) for o in TRAIN_OPTIONS
@@ -228,9 +287,10 @@ def config_from_args(args: argparse.Namespace):
         base = preset_fields(args.preset, settings.get("model", DEFAULT_KIND))
     kw = apply_config_overrides(base, settings)
     given = set(base) | {key.partition(".")[0] for key in settings}
-    if "model_options" in kw and not kw["model_options"]:
-        del kw["model_options"]
-        given.discard("model_options")
+    for key in ("model_options", "augment_options"):
+        if key in kw and not kw[key]:
+            del kw[key]
+            given.discard(key)
     if args.quiet:
         kw["progress"] = False
     if "data" not in kw:

@@ -49,7 +49,8 @@ class TrainConfig:
     attention: bool = True
     model_options: dict[str, Any] = field(default_factory=dict)  # other ModelConfig knobs
     fit_image_stats: bool = True            # raw kinds: image_mean/std from the training data
-    augment: str = "flip"                   # flip | none
+    augment: str = "flip"                   # none | set of paste,reexpose,jitter,flip
+    augment_options: dict[str, Any] = field(default_factory=dict)  # detector.data.recipe
     train_difficult: bool = False           # True: VOC-difficult (iscrowd) boxes join the losses
     camera_lr_factor: float = 10.0          # raw-cam: the camera branch's lr / the base lr
     fill_policy: str = "error"              # missing camera settings: error | median
@@ -64,6 +65,8 @@ class TrainConfig:
     samples_per_epoch: int | None = None    # weighted mixes: draws per epoch (None: the mix's size)
     amp: bool = False                       # autocast: bf16 on the CPU, fp16 + GradScaler on CUDA
     per_image_sampling: bool = False        # RPN/RoI samples per image from (seed, epoch, position)
+    ema_decay: float | None = None          # weight averaging (detector.engine.ema); None: off
+    ema_warmup_steps: int = 300             # EMA warm-up: decay * (1 - exp(-updates / this))
 
     def resolved(self, steps_per_epoch: int | None = None) -> "TrainConfig":
         """A copy with every ``None`` default made explicit and all values checked.
@@ -79,7 +82,8 @@ class TrainConfig:
         """
         c = dataclasses.replace(self, data=list(self.data),
                                 val=list(self.val) if self.val else None,
-                                model_options=dict(self.model_options))
+                                model_options=dict(self.model_options),
+                                augment_options=dict(self.augment_options or {}))
         try:
             spec = kind_spec(c.model)
         except InputError:
@@ -100,12 +104,21 @@ class TrainConfig:
             c.warmup_iters = int(min(500, steps_per_epoch))
         if c.warmup_iters is not None and c.warmup_iters < 0:
             raise InputError("--warmup-iters must be >= 0")
-        if c.augment not in ("flip", "none"):
-            raise InputError(f"--augment must be flip or none, got {c.augment!r}")
+        from ..data.recipe import AugmentOptions, parse_augment  # issue 21, levers 1-3
+
+        c.augment = parse_augment(c.augment)
+        AugmentOptions.from_dict(c.augment_options)
         if c.best_metric not in METRIC_KEYS:
             raise InputError(f"best_metric must be one of {METRIC_KEYS}")
         if c.workers < 0:
             raise InputError("--workers must be >= 0")
+        if c.ema_decay is not None and not (isinstance(c.ema_decay, (int, float))
+                                            and math.isfinite(c.ema_decay)
+                                            and 0 < c.ema_decay < 1):
+            raise InputError(f"--ema-decay must be in (0, 1), got {c.ema_decay}")
+        w = c.ema_warmup_steps
+        if isinstance(w, bool) or not isinstance(w, int) or w < 0:
+            raise InputError(f"--ema-warmup-steps must be an integer >= 0, got {w!r}")
         if not (math.isfinite(c.camera_lr_factor) and c.camera_lr_factor > 0):
             raise InputError(f"--camera-lr-factor must be a positive number, got "
                              f"{c.camera_lr_factor}")
@@ -230,28 +243,41 @@ def check_value_type(key: str, value: Any, default: Any) -> None:
 def apply_config_overrides(fields: Mapping[str, Any], overrides: Mapping[str, Any],
                            allowed: set[str] | None = None) -> dict[str, Any]:
     """``fields`` (TrainConfig keywords) with ``--set`` overrides applied: ``key=value`` sets a
-    field, ``model_options.NAME=value`` a model knob (:class:`detector.model.ModelConfig`).
+    field, ``model_options.NAME=value`` a model knob (:class:`detector.model.ModelConfig`),
+    ``augment_options.NAME=value`` an augmentation option
+    (:class:`detector.data.recipe.AugmentOptions`).
 
     >>> apply_config_overrides({"lr": 0.1}, {"lr": 0.2, "model_options.fpn_channels": 128})
     {'lr': 0.2, 'model_options': {'fpn_channels': 128}}
+    >>> apply_config_overrides({}, {"augment_options.jitter_scale_min": 0.5})
+    {'augment_options': {'jitter_scale_min': 0.5}}
     """
+    from ..data.recipe import AugmentOptions
     from ..model import ModelConfig
 
     defaults = {f.name: f.default for f in dataclasses.fields(TrainConfig)}
-    knobs = {f.name: f.default for f in dataclasses.fields(ModelConfig) if f.init}
+    sub_keys = {"model_options": {f.name: f.default for f in dataclasses.fields(ModelConfig)
+                                  if f.init},
+                "augment_options": {f.name: f.default
+                                    for f in dataclasses.fields(AugmentOptions)}}
     allowed = set(defaults) - {"out"} if allowed is None else allowed
     out = dict(fields)
     for key, value in overrides.items():
         top, _, sub = key.partition(".")
         if top not in allowed:
             raise InputError(f"--set {key}: unknown setting {top!r}; settings: "
-                             f"{', '.join(sorted(allowed))} (model knobs as model_options.NAME)")
+                             f"{', '.join(sorted(allowed))} (model knobs as model_options.NAME, "
+                             "augmentation options as augment_options.NAME)")
         if sub:
-            if top != "model_options" or sub not in knobs:
-                raise InputError(f"--set {key}: only model_options.NAME takes a sub-key, NAME "
-                                 f"one of {', '.join(sorted(knobs))}")
+            if top not in sub_keys:
+                raise InputError(f"--set {key}: only model_options.NAME and "
+                                 "augment_options.NAME take a sub-key")
+            knobs = sub_keys[top]
+            if sub not in knobs:
+                raise InputError(f"--set {key}: {sub!r} is not one of the {top}.NAME "
+                                 f"settings: {', '.join(sorted(knobs))}")
             check_value_type(key, value, knobs[sub])
-            out["model_options"] = {**(out.get("model_options") or {}), sub: value}
+            out[top] = {**(out.get(top) or {}), sub: value}
         else:
             check_value_type(key, value, defaults[top]
                              if defaults[top] is not dataclasses.MISSING else None)
