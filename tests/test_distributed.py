@@ -186,8 +186,11 @@ def test_rank_0s_refusal_stops_every_rank(tiny_data, tmp_path):
     (out / "notes.txt").write_text("someone else's folder")
     res = _torchrun(_experiment_args(tiny_data, out))
     assert res.returncode != 0, res.stderr[-3000:]
-    assert res.stderr.count("exitcode  : 2") == 2  # both ranks stopped on an input error
     assert res.stderr.count("the folder is not empty") == 2  # one sentence per rank
+    # rank 0 stopped on the input error; the other rank either did the same or was ended by
+    # torchrun's agent once rank 0 had failed (a race in the agent, seen under load), after
+    # it had said its sentence
+    assert res.stderr.count("exitcode  : 2") >= 1
     # the one traceback is torchrun's own report that its workers failed, none of ours
     assert res.stderr.count("Traceback") == 1 and "ChildFailedError" in res.stderr
     assert "/detector/" not in res.stderr and "InputError" not in res.stderr
