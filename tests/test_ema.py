@@ -8,10 +8,11 @@ import math
 
 import pytest
 import torch
+from test_train import KillAt
 
 from detector.checkpoint import load_checkpoint, model_from_checkpoint
 from detector.engine.ema import ModelEma
-from detector.engine.train import Hooks, TrainConfig, train
+from detector.engine.train import TrainConfig, train
 from detector.errors import InputError
 
 TINY = {"box_batch_size_per_image": 16, "box_head_width": 32, "rpn_batch_size_per_image": 32,
@@ -59,15 +60,6 @@ def test_swap_in_gives_the_average_and_restores_the_weights_exactly():
     assert all(torch.equal(before[k], v) for k, v in model.state_dict().items())
     with pytest.raises(InputError, match="ema-decay"):
         ModelEma(model, decay=1.0)
-
-
-class KillAt(Hooks):
-    def __init__(self, epoch: int, step: int) -> None:
-        self.at = (epoch, step)
-
-    def on_step(self, epoch, step, losses):
-        if (epoch, step) == self.at:
-            raise KeyboardInterrupt("simulated kill")
 
 
 def _cfg(data, out, **kw):
