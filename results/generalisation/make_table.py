@@ -65,10 +65,11 @@ def main(argv: list[str]) -> int:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         lines.append("| " + " | ".join([
-            r["lever"], fmt(r["test_map_50"])[:5], fmt(r["test_map_75"])[:5], fmt(r["test_map"])[:5],
-            fmt(r["train_map_50"])[:5], fmt(r["gap"])[:5], f"{r['train_minutes']:.1f}",
+            r["lever"], *(f"{r[k]:.3f}" for k in ("test_map_50", "test_map_75", "test_map",
+                                                  "train_map_50", "gap")),
+            f"{r['train_minutes']:.1f}",
             " / ".join(f"{r[f'test_{c}_map_50']:.3f}" for c in ("car", "person", "bicycle")),
-            fmt(r["ema_test_map_50"])[:5]]) + " |")
+            f"{r['ema_test_map_50']:.3f}" if r["ema_test_map_50"] != "" else ""]) + " |")
     (out / "table.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
