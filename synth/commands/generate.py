@@ -44,7 +44,8 @@ def build_job_from_args(args: argparse.Namespace):
     return build_job(sensor=args.sensor, config_path=args.config, width=args.width,
                      height=args.height, spp=args.spp, seed=args.seed,
                      photosites_averaged=args.photosites_averaged, rgb=not args.no_rgb,
-                     captures_per_scene=getattr(args, "captures_per_scene", 1))
+                     captures_per_scene=getattr(args, "captures_per_scene", 1),
+                     scene_sensor=getattr(args, "scene_sensor", None))
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -59,6 +60,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--captures-per-scene", type=int, default=1, metavar="K",
                    help="raw captures per render, each with its own exposure decision; ids "
                         "SCENE_cJ when K > 1 (default 1: one item per scene, ids SCENE)")
+    p.add_argument("--scenes", default=None, metavar="FILE|split:NAME",
+                   help="render only these of the --n scenes, each from the seed it has in the "
+                        "full dataset: a file of scene or capture ids, one a line (e.g. "
+                        "datasets/bench/splits/test.txt), or split:NAME (the scenes of split "
+                        "NAME of the full dataset, train or test); the subset keeps the full "
+                        "dataset's splits")
+    p.add_argument("--scene-sensor", default=None, metavar="PROFILE",
+                   help="sample the scenes for this profile's sensor (as a dataset made with "
+                        "--sensor PROFILE samples them) and capture them with --sensor at the "
+                        "same field of view (focal length scaled by the ratio of the sensor "
+                        "widths); default: the scenes are sampled for --sensor")
     add_common_arguments(p)
     p.set_defaults(func=run)
 
@@ -83,8 +95,13 @@ def run(args: argparse.Namespace) -> int:
     if args.n is None or args.n < 1:
         raise InputError(f"--n must be a positive integer, got {args.n}")
     job = build_job_from_args(args)
+    scenes = None
+    if args.scenes is not None:
+        from ..dataset.subset import scene_subset
+
+        scenes = scene_subset(args.scenes, args.n, job.captures_per_scene, job.seed)
     report = guarded_generate(job, args.out, args.n, workers=args.workers, ray_address=args.ray,
-                              force=args.force, progress=not args.quiet)
+                              force=args.force, progress=not args.quiet, scenes=scenes)
     made, kept, failed = report["made"], report["kept"], report["failed"]
     print(f"synth generate: {args.out}: {len(made)} made, {len(kept)} kept, {len(failed)} failed")
     print(f"  {dataset_asset_line(job, args.out)}")

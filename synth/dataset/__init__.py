@@ -4,7 +4,8 @@
 - :mod:`.captures`: several raw captures of one render (``--captures-per-scene``) and the
   per-scene task every runner runs; :mod:`.runner`: in-process, worker processes or Ray;
 - :mod:`.generate`: the ``synth generate`` run (folder checks, resume, manifest);
-  :mod:`.sweep`: ``synth sweep``; :mod:`.writer`: items into the format of
+  :mod:`.sweep`: ``synth sweep``; :mod:`.subset`: a subset of the scenes (``--scenes``)
+  and scenes sampled for one sensor, captured by another (``--scene-sensor``); :mod:`.writer`: items into the format of
   :mod:`rawsight_format` (``DatasetWriter``).
 
 Above :mod:`synth.scene`, :mod:`synth.render` and :mod:`synth.sensor`; below only the

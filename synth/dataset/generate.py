@@ -28,6 +28,7 @@ from ..render.backend import RenderBackend
 from .captures import SceneTask, dataset_ids, make_scene
 from .item import Job, item_id, renderer_for, worker_renderer
 from .runner import import_ray, run_tasks
+from .subset import subset_splits
 from .writer import DatasetWriter
 
 __all__ = ["STATE_FILE", "check_output_folder", "generate_dataset", "prepare_folder"]
@@ -107,11 +108,15 @@ def prepare_folder(out: Path, state: Mapping[str, Any], *, force: bool, n: int,
 
 def generate_dataset(job: Job, out_dir: str | os.PathLike, n: int, *, workers: int = 1,
                      ray_address: str | None = None, force: bool = False,
-                     renderer: RenderBackend | None = None, progress: bool = True) -> dict[str, Any]:
+                     renderer: RenderBackend | None = None, progress: bool = True,
+                     scenes: Sequence[int] | None = None) -> dict[str, Any]:
     """Generate (or finish) a canonical dataset of ``n`` scenes in ``out_dir``.
 
     Each scene is rendered once and gives ``job.captures_per_scene`` items
     (:mod:`synth.dataset.captures`: ids, seeds, exposure per capture, splits by scene).
+    ``scenes``: only these scene indices of the ``n`` (``--scenes``,
+    :func:`synth.dataset.subset.scene_subset`), each with the seed and the split it has in
+    the full dataset; recorded in the manifest's config as ``scene_subset``.
 
     Returns a report: ``made``, ``kept`` (already complete), ``failed`` ({id: reason}),
     ``manifest`` (None when items failed: rerun to retry them).
@@ -126,7 +131,16 @@ def generate_dataset(job: Job, out_dir: str | os.PathLike, n: int, *, workers: i
     check_output_folder(out)
     config = job.config()
     k = job.captures_per_scene
-    entries = dataset_ids(n, k)
+    all_entries = dataset_ids(n, k)
+    entries = all_entries
+    if scenes is not None:
+        wanted = {int(i) for i in scenes}
+        bad = sorted(i for i in wanted if not 0 <= i < n)
+        if not wanted or bad:
+            raise InputError(f"scenes must be scene indices in 0..{n - 1}; got "
+                             f"{bad[0] if bad else 'none'}")
+        entries = [e for e in all_entries if e[1] in wanted]
+        config["scene_subset"] = [item_id(i) for i in sorted(wanted)]
     ids = [e[0] for e in entries]
     writer = prepare_folder(out, {"config": config, "seed": job.seed, "n": n}, force=force, n=n,
                             ids=ids)
@@ -157,7 +171,11 @@ def generate_dataset(job: Job, out_dir: str | os.PathLike, n: int, *, workers: i
     if job.library is not None:  # a library config: credit every model its images show
         write_dataset_credits(out, (writer.read_meta(i) or {} for i in ids),
                               job.library.manifest)
-    result["manifest"] = writer.finalize(ids, config=config, seed=job.seed,
+    splits = None
+    if scenes is not None:  # the full dataset's splits, restricted to the subset
+        splits = subset_splits(ids, [e[0] for e in all_entries],
+                               [item_id(e[1]) for e in all_entries], job.seed)
+    result["manifest"] = writer.finalize(ids, config=config, seed=job.seed, splits=splits,
                                          groups=[item_id(e[1]) for e in entries])
     (out / STATE_FILE).unlink(missing_ok=True)
     return result

@@ -15,7 +15,9 @@ by default an incident-light reading of the scene's lighting summary (free), or 
 ``exposure.metering: average | centre_weighted`` a reflected-light reading of a tiny
 pre-render (one more render call per item; see :mod:`synth.sensor.exposure`).
 The camera's sensor size is the profile's (height from the output aspect), set in the
-scene config before sampling so object placement sees the real field of view.
+scene config before sampling so object placement sees the real field of view; with
+``scene_sensor`` (``--scene-sensor``) the scenes are sampled for that profile's sensor and
+the job's profile takes them at the same field of view (:mod:`synth.dataset.subset`).
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ from ..sensor.exposure import (
 )
 from ..sensor.model import CameraSettings, RawFrame, SensorModel, SensorProfile, load_profile
 from ..sensor.photosites import Photosites, parse_photosites, resolve_photosites
+from .subset import SceneCamera
 from .writer import DatasetWriter
 
 __all__ = ["Capture", "Job", "build_job", "capture_item", "write_capture", "item_id",
@@ -112,6 +115,10 @@ class Job:
     #: The asset library's models when the scene config asks for them (else None); not
     #: part of :meth:`config` (the scene config's ``assets`` section says what was asked).
     library: SceneLibrary | None = None
+    #: ``--scene-sensor``: scenes sampled for another sensor, captured by ``profile`` at
+    #: the same field of view (:class:`synth.dataset.subset.SceneCamera`); None: the
+    #: scenes are sampled for ``profile``'s own sensor.
+    scene_camera: SceneCamera | None = None
 
     def photosites(self) -> Photosites:
         """Photosites per output site (``area``: from the profile's resolution and the size)."""
@@ -134,6 +141,8 @@ class Job:
             "photosites": self.photosites().to_dict(),
             "captures_per_scene": self.captures_per_scene,
             "rgb": self.rgb,
+            # only when set, so configs without it (every dataset before it) are unchanged
+            **({"scene_camera": self.scene_camera.to_dict()} if self.scene_camera else {}),
         }
 
 
@@ -147,8 +156,11 @@ def _plain(obj: Any) -> Any:
 def build_job(*, sensor: str = "nikon-d3200", config_path: str | os.PathLike | None = None,
               width: int = 600, height: int = 400, spp: int = 64, seed: int = 0,
               photosites_averaged: int | str | Sequence[int] = "area", rgb: bool = True,
-              captures_per_scene: int = 1) -> Job:
-    """Load and check everything before any file is written (bad input -> InputError)."""
+              captures_per_scene: int = 1, scene_sensor: str | None = None) -> Job:
+    """Load and check everything before any file is written (bad input -> InputError).
+
+    ``scene_sensor``: a profile name or path; sample the scenes for its sensor and capture
+    them with ``sensor`` at the same field of view (:class:`SceneCamera`)."""
     photosites_averaged = parse_photosites(photosites_averaged)
     k = captures_per_scene
     if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= 64:
@@ -166,18 +178,27 @@ def build_job(*, sensor: str = "nikon-d3200", config_path: str | os.PathLike | N
     where = str(config_path) if config_path is not None else "scene config"
     rule = parse_exposure_config(cfg.get("exposure"), f"{where}: exposure")
     check_rule_against_profile(rule, profile, f"{where}: exposure")
-    # The camera's sensor is the profile's: width from the profile, height from the aspect.
+    # The camera's sensor is the profile's (or --scene-sensor's, for sampling): width from
+    # the profile, height from the aspect.
+    sampled_for = profile if scene_sensor is None else load_profile(scene_sensor)
     cfg = copy.deepcopy(dict(cfg))
     cam = dict(cfg.get("camera", {}))
-    cam["sensor_width_mm"] = round(profile.sensor_width_mm, 6)
-    cam["sensor_height_mm"] = round(profile.sensor_width_mm * height / width, 6)
+    cam["sensor_width_mm"] = round(sampled_for.sensor_width_mm, 6)
+    cam["sensor_height_mm"] = round(sampled_for.sensor_width_mm * height / width, 6)
     cfg["camera"] = cam
+    scene_camera = None
+    if scene_sensor is not None:
+        scene_camera = SceneCamera(
+            sampled_profile=sampled_for.name, sampled_sensor_width_mm=cam["sensor_width_mm"],
+            sampled_sensor_height_mm=cam["sensor_height_mm"],
+            sensor_width_mm=round(profile.sensor_width_mm, 6),
+            sensor_height_mm=round(profile.sensor_width_mm * height / width, 6))
     cfg = validate_config(cfg, where)
     library = scene_library(cfg, where)  # refuses library configs without the library
     return Job(library=library, profile=profile, scene_config=cfg, exposure=rule, width=width, height=height,
                spp=spp, seed=seed, photosites_averaged=photosites_averaged, rgb=rgb,
                config_path=None if config_path is None else os.fspath(config_path),
-               captures_per_scene=captures_per_scene)
+               captures_per_scene=captures_per_scene, scene_camera=scene_camera)
 
 
 # --------------------------------------------------------------------------- one item
@@ -226,10 +247,12 @@ class Capture:
 
 
 def sample_item_scene(job: Job, index: int) -> tuple[int, Scene]:
-    """Item ``index``'s seed and scene (seeded from ``item_seed(job.seed, index)``)."""
+    """Item ``index``'s seed and scene (seeded from ``item_seed(job.seed, index)``), as
+    the job's camera sees it (``job.scene_camera``: the same field of view)."""
     seed = item_seed(job.seed, index)
-    return seed, sample_scene(job.scene_config, stream_rng(seed, STREAM_SCENE), seed=seed,
-                              library=job.library)
+    scene = sample_scene(job.scene_config, stream_rng(seed, STREAM_SCENE), seed=seed,
+                         library=job.library)
+    return seed, scene if job.scene_camera is None else job.scene_camera.capture(scene)
 
 
 def capture_item(job: Job, index: int, renderer: RenderBackend, *, camera_changes: Mapping[str, Any] | None = None,
