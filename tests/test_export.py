@@ -48,6 +48,7 @@ def _checkpoint(tmp_path, kind, representation=None, **kw):
 @pytest.mark.parametrize("kind,representation,kw", [
     ("rgb", None, {}),
     ("raw", None, {"input_transform": "sqrt"}),
+    ("raw", None, {"input_level_percentile": 99.0}),  # a per-image sort at a dynamic size
     ("raw-cam", None, {}),
     ("raw-cam", "packed", {}),
 ])

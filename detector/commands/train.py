@@ -134,8 +134,10 @@ TRAIN_OPTIONS: tuple[TrainOption, ...] = (
     _opt("--augment", "augment", type=_augment, metavar="LEVERS",
          help="training augmentation: none, or a comma-separated set of paste (copy-paste of "
               "masked objects in linear raw), reexpose (a darker or higher-ISO capture with "
-              "the missing sensor noise), jitter (large-scale jitter, Bayer phase kept), flip "
-              "(phase-preserving h-flip); applied in that order (default flip)"),
+              "the missing sensor noise), gain (per-channel gains on the red and blue sites, "
+              "within real cameras' colour responses), jitter (large-scale jitter, Bayer "
+              "phase kept), flip (phase-preserving h-flip); applied in that order (default "
+              "flip)"),
     _opt("--min-visible-fraction", "augment_options.min_visible_fraction", type=_finite_float,
          help="boxes with less of their area left in view (cut by the frame or covered by a "
               "pasted object) become ignore regions (default 0.3)"),
@@ -162,6 +164,17 @@ TRAIN_OPTIONS: tuple[TrainOption, ...] = (
          type=_finite_float, help="reexpose: largest ISO increase, in stops (default 2)"),
     _opt("--reexpose-max-iso", "augment_options.reexpose_max_iso", type=_finite_float,
          help="reexpose: never raise the ISO above this (default: no limit)"),
+    _opt("--gain-probability", "augment_options.gain_probability", type=_finite_float,
+         help="gain: share of images whose red and blue sites get gains (default 0.5)"),
+    _opt("--gain-red-min", "augment_options.gain_red_min", type=_finite_float,
+         help="gain: smallest red-site gain (default 0.84; log-uniform; the spread of real "
+              "cameras' R/G around the D3200's, detector/data/gain.py)"),
+    _opt("--gain-red-max", "augment_options.gain_red_max", type=_finite_float,
+         help="gain: largest red-site gain (default 1.19)"),
+    _opt("--gain-blue-min", "augment_options.gain_blue_min", type=_finite_float,
+         help="gain: smallest blue-site gain (default 0.68)"),
+    _opt("--gain-blue-max", "augment_options.gain_blue_max", type=_finite_float,
+         help="gain: largest blue-site gain (default 1.46)"),
     _opt("--ema-decay", "ema_decay", type=_finite_float, metavar="D",
          help="keep an exponential moving average of the weights with this decay per step "
               "(e.g. 0.998), evaluated beside the raw weights (metrics.csv val_ema_*) and "
@@ -177,6 +190,12 @@ TRAIN_OPTIONS: tuple[TrainOption, ...] = (
     _opt("--input-transform", "model_options.input_transform", choices=("linear", "sqrt"),
          help="raw kinds: pointwise transform of the normalised raw value before the network "
               "(default linear; sqrt: variance-stabilising)"),
+    _opt("--input-level-percentile", "model_options.input_level_percentile",
+         type=_finite_float, metavar="P",
+         help="raw kinds: divide each image by the P-th percentile of its normalised raw "
+              "values (per image, all sites together; clipped at 4x that level), before "
+              "--input-transform; saved in the checkpoint, so evaluate, predict and the ONNX "
+              "export apply it too (default: off; e.g. 99)"),
     _opt("--fpn-channels", "model_options.fpn_channels", type=_positive_int,
          help="width of the FPN levels and RPN head (default 256; 128 is a CPU-scale choice)"),
     _opt("--anchor-sizes", "model_options.anchor_sizes", type=_float_list, metavar="S0,S1,...",

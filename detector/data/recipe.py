@@ -7,6 +7,8 @@ whatever the order given (:data:`LEVERS`):
   (:mod:`detector.data.copy_paste`);
 - ``reexpose``: the image as a darker or higher-ISO capture, with the noise the sensor
   model says is missing (:mod:`detector.data.reexpose`);
+- ``gain``: per-channel gains on the red and blue sites' linear signal, within the spread
+  of real cameras' colour responses (:mod:`detector.data.gain`);
 - ``jitter``: large-scale jitter, phase kept (:mod:`detector.data.jitter`);
 - ``flip``: the phase-preserving horizontal flip (:mod:`detector.data.augment`).
 
@@ -28,9 +30,10 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
 from ..errors import InputError
+from .gain import DEFAULT_BLUE_GAIN_RANGE, DEFAULT_RED_GAIN_RANGE
 
 #: The levers in the order they are applied.
-LEVERS: tuple[str, ...] = ("paste", "reexpose", "jitter", "flip")
+LEVERS: tuple[str, ...] = ("paste", "reexpose", "gain", "jitter", "flip")
 
 
 def parse_augment(text: str) -> str:
@@ -41,7 +44,7 @@ def parse_augment(text: str) -> str:
     >>> parse_augment("flip,spin")
     Traceback (most recent call last):
     ...
-    rawsight_format.errors.InputError: --augment: unknown lever 'spin'; choose none or a comma-separated set of paste, reexpose, jitter, flip
+    rawsight_format.errors.InputError: --augment: unknown lever 'spin'; choose none or a comma-separated set of paste, reexpose, gain, jitter, flip
     """
     names = [t.strip() for t in str(text).split(",") if t.strip()]
     if names == ["none"]:
@@ -85,6 +88,15 @@ class AugmentOptions:
     reexpose_max_iso_stops: float = 2.0
     #: reexpose: the ISO is never raised above this (None: no limit)
     reexpose_max_iso: float | None = None
+    #: gain: share of the images whose red and blue sites get gains
+    gain_probability: float = 0.5
+    #: gain: the red sites' gain is log-uniform in [min, max] (detector.data.gain: the
+    #: spread of real colour responses around the D3200's)
+    gain_red_min: float = DEFAULT_RED_GAIN_RANGE[0]
+    gain_red_max: float = DEFAULT_RED_GAIN_RANGE[1]
+    #: gain: the blue sites' gain is log-uniform in [min, max]
+    gain_blue_min: float = DEFAULT_BLUE_GAIN_RANGE[0]
+    gain_blue_max: float = DEFAULT_BLUE_GAIN_RANGE[1]
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any] | None) -> "AugmentOptions":
@@ -106,7 +118,7 @@ class AugmentOptions:
 
     def check(self) -> None:
         for name in ("min_visible_fraction", "paste_probability", "paste_object_probability",
-                     "paste_max_shift_fraction", "reexpose_probability"):
+                     "paste_max_shift_fraction", "reexpose_probability", "gain_probability"):
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise InputError(f"augmentation option {name} must be in [0, 1], got {v}")
@@ -119,6 +131,11 @@ class AugmentOptions:
                                  "darkens or adds noise)")
         if self.reexpose_max_iso is not None and self.reexpose_max_iso <= 0:
             raise InputError("augmentation option reexpose_max_iso must be positive")
+        for colour in ("red", "blue"):
+            lo, hi = getattr(self, f"gain_{colour}_min"), getattr(self, f"gain_{colour}_max")
+            if not 0 < lo <= hi:
+                raise InputError(f"augmentation options gain_{colour}_min/max must be "
+                                 f"0 < min <= max, got {lo} to {hi}")
 
 
 class SamplePipeline:
@@ -176,6 +193,12 @@ def train_transforms(augment: str, options: Mapping[str, Any] | None = None
         sample_level.append(RandomReExpose(opts.reexpose_probability,
                                            opts.reexpose_max_darken_stops,
                                            opts.reexpose_max_iso_stops, opts.reexpose_max_iso))
+    if "gain" in names:
+        from .gain import RandomChannelGain
+
+        sample_level.append(RandomChannelGain(opts.gain_probability,
+                                              (opts.gain_red_min, opts.gain_red_max),
+                                              (opts.gain_blue_min, opts.gain_blue_max)))
     if not sample_level:
         return Compose(image_level)
     return SamplePipeline(sample_level, image_level)
@@ -183,7 +206,8 @@ def train_transforms(augment: str, options: Mapping[str, Any] | None = None
 
 def augmentation_notes(dataset, augment: str) -> list[str]:
     """One sentence per lever that is off (or partly off) on ``dataset``, for the run to say
-    once: copy-paste without instance masks, re-exposure without noise profiles or on rgb."""
+    once: copy-paste without instance masks, re-exposure without noise profiles or on rgb,
+    channel gains on rgb."""
     names = levers(augment)
     parts = list(getattr(dataset, "datasets", [dataset]))
     notes = []
@@ -198,6 +222,9 @@ def augmentation_notes(dataset, augment: str) -> list[str]:
                              f"{ds.root}: {n - have} of {n} items have no instance masks "
                              "(masks/ID.png, format version 2); they neither give nor take "
                              "objects")
+        if "gain" in names and ds.representation == "rgb":
+            notes.append(f"channel gains are off on {ds.root}: rgb renditions are "
+                         "display-referred and get no raw channel gains")
         if "reexpose" in names:
             if ds.representation == "rgb":
                 notes.append(f"re-exposure is off on {ds.root}: rgb renditions are "

@@ -7,8 +7,9 @@ Inputs:
         for one image (C = 3 sRGB for ``rgb``; for raw kinds the normalised mosaic, 1 x H x W,
         or the packed RGGB planes, 4 x H/2 x W/2). ``H`` and ``W`` are dynamic axes
         (``height``, ``width``); the model pads to a multiple of 32 inside the graph and
-        never resamples raw input. The model's ``input_transform`` (``sqrt``) and
-        normalisation are inside the graph.
+        never resamples raw input. The model's per-image level normalisation
+        (``input_level_percentile``), ``input_transform`` (``sqrt``) and normalisation are
+        inside the graph.
     ``cameras`` (``raw-cam`` only): ``1 x 4`` float32 PHYSICAL settings (``iso``,
         ``exposure_time_s``, ``f_number``, ``focal_length_mm``), all finite and positive;
         the log-space standardisation is inside the graph.

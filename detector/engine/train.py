@@ -23,7 +23,8 @@ permutation (or, for weighted mixes, a weighted draw) from a ``torch.Generator``
 with ``(seed, e)``; augmentation draws from per-item numpy generators seeded with
 ``(seed, e, index)`` (:class:`detector.data.dataset.RawDetectionDataset`); torch's global
 RNG (used by torchvision's RPN/RoI samplers) is seeded once and saved in every checkpoint.
-``augment`` names the levers (:mod:`detector.data.recipe`: paste, reexpose, jitter, flip),
+``augment`` names the levers (:mod:`detector.data.recipe`: paste, reexpose, gain, jitter,
+flip),
 all drawn from those per-item generators.
 With ``per_image_sampling`` (always on under ``torchrun``) the loss samplers instead draw
 per image from a seed of ``(seed, epoch, position)`` (:mod:`detector.model.sampling`), so
@@ -136,18 +137,18 @@ def as_ordinary_boxes(target: dict) -> dict:
     return out
 
 
-def fit_image_stats(dataset, max_images: int = 32, transform: str = "linear"
-                    ) -> tuple[list[float], list[float]]:
+def fit_image_stats(dataset, max_images: int = 32, transform: str = "linear",
+                    level_percentile: float | None = None) -> tuple[list[float], list[float]]:
     """Per-channel mean and std of up to ``max_images`` evenly spaced training images, after
-    the model's ``input_transform``."""
-    from ..model.input_transform import apply_input_transform
+    the model's level normalisation and ``input_transform`` (what the network sees)."""
+    from ..model.input_transform import model_input
 
     n = len(dataset)
     idx = sorted({int(round(v)) for v in np.linspace(0, n - 1, min(n, max_images))})
     sums = sq = None
     count = 0
     for i in idx:
-        img = apply_input_transform(dataset[i][0], transform).double()
+        img = model_input(dataset[i][0], transform, level_percentile).double()
         c = img.shape[0]
         flat = img.reshape(c, -1)
         s, q = flat.sum(1), (flat * flat).sum(1)
@@ -308,7 +309,8 @@ def fresh_model_kwargs(cfg: TrainConfig, train_ds, announce: bool) -> tuple[dict
     kw = cfg.model_kwargs()
     if kind_spec(cfg.model).raw_input and cfg.fit_image_stats and "image_mean" not in kw:
         kw["image_mean"], kw["image_std"] = fit_image_stats(
-            train_ds, transform=kw.get("input_transform", "linear"))
+            train_ds, transform=kw.get("input_transform", "linear"),
+            level_percentile=kw.get("input_level_percentile"))
     anchor_record = None
     if kw.get("anchor_sizes") is None:
         anchor_record = fit_anchors(cfg, train_ds, kw)

@@ -24,9 +24,10 @@ preset: 9 runs x (12 x 3.7 min + 0.5 min) = about 7.5 h of one core, 3.8 h with 
 ``detector experiment table1 ... --threads 1`` processes sharing the experiment.
 ``benchmarks/bench_model.py --only step-cost`` measures a step against the backbone's.
 
-``cpu-small-levers`` is ``cpu-small`` with every lever of issue 21 on (copy-paste,
+``cpu-small-levers`` is ``cpu-small`` with the levers of issue 21 on (copy-paste,
 re-exposure, large-scale jitter, flip: :mod:`detector.data.recipe`; weight averaging with
-decay 0.998: :mod:`detector.engine.ema`), at the levers' default options. It names the
+decay 0.998: :mod:`detector.engine.ema`; not the channel gains of lever 6), at the
+levers' default options. It names the
 recipe to measure, not a measured result: the levers alone and together are compared with
 ``cpu-small`` in ``results/generalisation/`` once they have been run.
 

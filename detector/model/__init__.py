@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ..data.camera import CameraStats
-from .input_transform import INPUT_TRANSFORMS
+from .input_transform import INPUT_TRANSFORMS, check_level_percentile
 from .kinds import DEFAULT_KIND, KINDS, MODEL_KINDS, KindSpec, kind_spec
 
 REPRESENTATIONS = {name: spec.representations for name, spec in KINDS.items()}
@@ -66,6 +66,8 @@ class ModelConfig:
     trainable_layers: int | None = None       # None = all (random init) / 3 (given weights)
     stem: str = "direct"                      # direct | replicate (1-channel mosaic copied to 3)
     input_transform: str = "linear"           # raw kinds: linear | sqrt (see .detector)
+    input_level_percentile: float | None = None  # raw kinds: divide each image by this
+                                              # percentile of its values (.input_transform)
     pretrained_backbone: bool = False         # set by build_model when weights were loaded
     image_mean: tuple[float, ...] | None = None
     image_std: tuple[float, ...] | None = None
@@ -114,6 +116,12 @@ class ModelConfig:
             raise ValueError(f"input_transform must be one of {INPUT_TRANSFORMS}, got "
                              f"{self.input_transform!r}")
         spec = KINDS[self.kind]
+        check_level_percentile(self.input_level_percentile)
+        if self.input_level_percentile is not None:
+            set_("input_level_percentile", float(self.input_level_percentile))
+            if not spec.raw_input:
+                raise ValueError("input_level_percentile applies to raw input; rgb renditions "
+                                 "are already exposed for display")
         if not spec.raw_input and self.input_transform != "linear":
             raise ValueError("input_transform applies to raw input; rgb renditions are "
                              "already gamma-encoded")

@@ -10,7 +10,8 @@ torchvision expects (and are absent at inference).
 
 Inputs:
     images: list of ``C x H x W`` float tensors in [0, 1] (C = 3 rgb, 1 mosaic, 4 packed);
-        sizes may differ within a batch. Raw models apply their ``input_transform``
+        sizes may differ within a batch. Raw models apply their per-image level
+        normalisation (``input_level_percentile``, when set) and their ``input_transform``
         (:mod:`.input_transform`) first, then torchvision's normalisation.
     cameras: ``B x 4`` PHYSICAL settings (``iso``, ``exposure_time_s``, ``f_number``,
         ``focal_length_mm``), one row per image; needed by ``raw-cam``, ignored by the others.
@@ -35,7 +36,7 @@ import torch
 from torch import Tensor, nn
 
 from ..data.camera import CameraStats
-from .input_transform import apply_input_transform
+from .input_transform import model_input
 
 _INPUT_NAMES = {3: "3-channel RGB", 1: "1-channel raw mosaic", 4: "4-channel packed raw"}
 
@@ -117,8 +118,9 @@ class Detector(nn.Module):
         """torchvision's contract: losses dict when training, detections list otherwise."""
         cams = self._check(images, cameras)
         transform = self.config.get("input_transform", "linear")
-        if transform != "linear":
-            images = [apply_input_transform(im, transform) for im in images]
+        level = self.config.get("input_level_percentile")
+        if transform != "linear" or level is not None:
+            images = [model_input(im, transform, level) for im in images]
         return self.frcnn(list(images), targets, cams if self.uses_camera else None)
 
     def compute_losses(self, images: Sequence[Tensor], cameras: Tensor | None,
