@@ -6,7 +6,9 @@ Usage (from the repository root):
 Each RUN_DIR is a finished `detector train` folder that also holds `eval-train/metrics.json`
 and `eval-test/metrics.json` (`detector evaluate --checkpoint RUN/last.pt --data
 datasets/bench#train|#test --out RUN/eval-train|eval-test`), and optionally
-`eval-test-ema/metrics.json` (the same for `ema.pt`). Reads only those files and
+`eval-test-ema/metrics.json` (the same for `ema.pt`) and `eval-other-sensor/metrics.json`
+(`last.pt` on `datasets/bench-ar0132-test`, the test scenes captured with the AR0132
+profile: datasets/README.md). Reads only those files and
 `metrics.csv`; a run without them is refused (no partial numbers).
 """
 
@@ -30,13 +32,15 @@ def row(name: str, run: Path) -> dict:
         epochs = list(csv.DictReader(f))
     seconds = sum(float(e["seconds"]) - float(e.get("val_seconds") or 0) for e in epochs)
     ema = run / "eval-test-ema" / "metrics.json"
+    other = run / "eval-other-sensor" / "metrics.json"
     per = test["per_class"]
     return {
         "lever": name, "test_map_50": test["overall"]["map_50"],
         "test_map_75": test["overall"]["map_75"], "test_map": test["overall"]["map"],
         "train_map_50": train["overall"]["map_50"],
         "gap": train["overall"]["map_50"] - test["overall"]["map_50"],
-        "other_sensor_test_map_50": "",  # not measured yet (needs the AR0132 capture of the test scenes)
+        "other_sensor_test_map_50":
+            json.loads(other.read_text())["overall"]["map_50"] if other.exists() else "",
         "train_minutes": seconds / 60,
         **{f"test_{c}_map_50": per[c]["map_50"] for c in ("car", "person", "bicycle")},
         "ema_test_map_50": json.loads(ema.read_text())["overall"]["map_50"] if ema.exists() else "",
@@ -61,12 +65,13 @@ def main(argv: list[str]) -> int:
         w.writerow({k: fmt(v) for k, v in r.items()})
     (out / "table.csv").write_text(buf.getvalue())
     head = ["lever", "test mAP@0.5", "@0.75", "@[.5:.95]", "train mAP@0.5", "gap",
-            "minutes", "car / person / bicycle", "EMA test mAP@0.5"]
+            "AR0132 test mAP@0.5", "minutes", "car / person / bicycle", "EMA test mAP@0.5"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         lines.append("| " + " | ".join([
             r["lever"], *(f"{r[k]:.3f}" for k in ("test_map_50", "test_map_75", "test_map",
                                                   "train_map_50", "gap")),
+            f"{r['other_sensor_test_map_50']:.3f}" if r["other_sensor_test_map_50"] != "" else "",
             f"{r['train_minutes']:.1f}",
             " / ".join(f"{r[f'test_{c}_map_50']:.3f}" for c in ("car", "person", "bicycle")),
             f"{r['ema_test_map_50']:.3f}" if r["ema_test_map_50"] != "" else ""]) + " |")
