@@ -1,7 +1,8 @@
 # rawsight synthetic benchmark v2: v1 (datasets/bench.yaml: the same camera, lighting and
 # exposure program, the same sizes) with the asset library on (issue 22): library cars,
 # persons, parked bicycles, trucks / buses / motorbikes, street props and trees mixed with
-# the procedural objects (the `assets:` section; docs/assets.md), and other seeds (2 for
+# the procedural objects (the `assets:` section; docs/assets.md), textures on (`textures:`;
+# docs/rendering.md), and other seeds (2 for
 # train/test, 3 for the sweeps), so no v2 scene is a v1 scene. v1 stays defined and
 # unchanged (a config without `assets:` is procedural). Needs `synth assets install`; on a
 # machine without the library this config is refused (never other scenes for its seeds).
@@ -44,3 +45,7 @@ exposure:
 assets:
   library_share: {car: 0.7, person: 0.6, bicycle: 0.5, prop: 0.6, vegetation: 0.5}
   vehicles: [0, 2]
+
+textures:                        # procedural and library textures (docs/rendering.md, "Textures")
+  enabled: true
+  atlas_size: 1024

@@ -2,7 +2,7 @@
 # Copy this file and edit it; no code changes needed. Units are in the key names.
 # A range is [min, max] (or one value); values are drawn uniformly, or log-uniformly where
 # noted. Bad values are rejected with the key, the value and the allowed range.
-# Sections other than objects/street/lighting/camera/labels/render/assets (e.g. `exposure`, read
+# Sections other than objects/street/lighting/camera/labels/render/assets/textures (e.g. `exposure`, read
 # by the sensor model) are passed through untouched.
 
 objects:
@@ -112,3 +112,15 @@ render:
 #     prop: 0.6                 # a sidewalk box -> a bench, bin, hydrant, mailbox, railing, fence, planter, rock or cone
 #     vegetation: 0.5           # a tree or bush -> a library tree or hedge
 #   vehicles: [0, 2]            # library trucks, buses, motorbikes per scene (distractors, placed like cars)
+
+# textures: procedural and library textures (docs/rendering.md, "Textures"). Absent here, so
+# every surface is one flat colour, as in every config written before textures (v1 keeps
+# its scenes and bytes). With the section, the road is asphalt (cracks, patches, manholes,
+# worn tracks), the sidewalks pavers, building fronts framed windows, doors and shop
+# fronts, car paint weathered, clothing patterned, and library models show their own
+# textures; the scene is the flat one plus one more draw (its tiles' seed, drawn last).
+# scenes/street-library.yaml and datasets/bench-v2.yaml switch it on.
+#
+# textures:
+#   enabled: true               # false: flat colours (the same scenes as without the section)
+#   atlas_size: 1024            # texels per side of each BSDF family's atlas: 256, 512, 1024 or 2048

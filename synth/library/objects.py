@@ -22,13 +22,13 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..errors import InputError
 from ..scene.data import Material
-from ..scene.objects import bicycle_materials, car_materials, person_materials
-from .cache import library_dir, load_asset
+from ..scene.objects import ALBEDO_RANGE, bicycle_materials, car_materials, person_materials
+from .cache import asset_folder, library_dir, load_asset
 from .manifest import AssetSpec
+from .meshes import AssetPart
 
-#: Albedo bounds of the renderer's reflectances (as :func:`synth.scene.objects.jitter_color`).
-ALBEDO_RANGE = (0.002, 0.92)
 _DRAWS = {"car": lambda rng, lights: car_materials(rng, lights),
           "person": lambda rng, lights: person_materials(rng),
           "bicycle": lambda rng, lights: bicycle_materials(rng)}
@@ -58,3 +58,30 @@ def library_mesh(params: Mapping) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     parts = load_asset(library_dir(), str(params["asset_id"]))
     return {name: (p.vertices.astype(np.float64), p.faces.astype(np.int64))
             for name, p in parts.items()}
+
+
+def library_parts(params: Mapping) -> dict[str, AssetPart]:
+    """The cached parts (:class:`synth.library.meshes.AssetPart`: vertices, faces, normals,
+    ``uv``, ``texture``) of the library asset ``params["asset_id"]``, in the object frame."""
+    return load_asset(library_dir(), str(params["asset_id"]))
+
+
+def texture_rgba(asset_id: str, texture: str) -> np.ndarray:
+    """A library texture as an ``H x W x 4`` uint8 RGBA array (row 0 at the image's top).
+
+    ``texture`` is a file name of the asset's folder (from its cached ``mesh.npz``); a name
+    that would leave the folder, or an unreadable image, is refused in one sentence."""
+    from PIL import Image
+
+    folder = asset_folder(library_dir(), asset_id)
+    path = folder / texture
+    if "/" in texture or "\\" in texture or texture in ("", ".", "..") \
+            or path.resolve().parent != folder.resolve():
+        raise InputError(f"{folder / 'mesh.npz'}: texture name {texture!r} leaves the asset's "
+                         "folder; run 'synth assets install' again")
+    try:
+        with Image.open(path) as img:
+            return np.asarray(img.convert("RGBA"))
+    except OSError as exc:
+        raise InputError(f"{path}: not a readable texture ({exc}); run 'synth assets install' "
+                         "again")

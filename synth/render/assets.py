@@ -499,21 +499,30 @@ BUILDERS: dict[str, Callable[[Mapping], dict[str, Mesh]]] = {
 }
 
 
-def object_mesh(obj, time_s: float = 0.0) -> dict[str, Mesh]:
-    """World-space meshes of a :class:`synth.scene.SceneObject` at ``time_s`` after
-    mid-exposure (rigid translation by its velocity)."""
+def object_parts(obj) -> dict[str, Mesh]:
+    """Local-frame meshes of a :class:`synth.scene.SceneObject` (its builder's output)."""
     try:
         builder = BUILDERS[obj.asset]
     except KeyError:
         raise ValueError(f"object {obj.id}: unknown asset {obj.asset!r}; known: {', '.join(BUILDERS)}")
-    parts = builder(obj.params)
-    rot = rot_y(obj.pose.yaw_deg)
+    return builder(obj.params)
+
+
+def place(obj, v: np.ndarray, time_s: float = 0.0) -> np.ndarray:
+    """Local-frame vertices (N x 3) of ``obj`` in the world at ``time_s`` after
+    mid-exposure: its heading, its position, and its velocity (rigid translation)."""
     t = np.asarray(obj.pose.position_m, np.float64) + time_s * np.asarray(obj.velocity_m_s)
+    return v @ rot_y(obj.pose.yaw_deg).T + t
+
+
+def object_mesh(obj, time_s: float = 0.0) -> dict[str, Mesh]:
+    """World-space meshes of a :class:`synth.scene.SceneObject` at ``time_s`` after
+    mid-exposure (rigid translation by its velocity)."""
     out = {}
-    for name, (v, f) in parts.items():
+    for name, (v, f) in object_parts(obj).items():
         if name not in obj.materials:
             raise ValueError(f"object {obj.id} ({obj.asset}): no material for part {name!r}")
-        out[name] = (v @ rot.T + t, f)
+        out[name] = (place(obj, v, time_s), f)
     return out
 
 

@@ -27,7 +27,8 @@ import numpy as np
 from ..scene import MATERIAL_KINDS
 from ..scene import sky as skymod
 from ..units import K_LUMINANCE, luminance_cd_m2
-from . import assets
+from . import assets, texturing
+from .atlas import TextureAtlas
 
 SKY_TEXELS = (128, 256)  # (height, width) of the sky map
 NEAR_EMITTER_M = 40.0  # emitters closer than this to the camera are sampled more often
@@ -39,6 +40,8 @@ GLOSSY = {
 }
 DIFFUSE = ("cloth", "matte", "lamp")
 SLOTS = ("glossy", "diffuse", "glass")
+#: The shading slots that read a texture atlas in a textured scene (glass has no albedo).
+TEXTURED_SLOTS = ("glossy", "diffuse")
 GLOSSY_ATTRS = ("vertex_roughness", "vertex_metallic", "vertex_clearcoat")
 assert set(GLOSSY) | set(DIFFUSE) | {"glass"} == set(MATERIAL_KINDS)
 #: A degenerate triangle far below the ground: what an unused slot holds.
@@ -102,11 +105,59 @@ def gather_meshes(scene) -> tuple[dict, dict, list, list]:
     return shading, emitting, per_object, street
 
 
+def gather_textured(scene, library: texturing.LibraryTextures) -> tuple:
+    """:func:`gather_meshes` for a textured scene (``scene.textures``): the same groups,
+    but the items of :data:`TEXTURED_SLOTS` carry atlas UVs and vertex normals
+    (``(V, F, material, velocity, uv N x 2, normals N x 3)``), and a fifth element, the
+    filled :class:`synth.render.atlas.TextureAtlas` per textured slot."""
+    cam_pos = np.asarray(scene.camera.position_m, np.float64)
+    atlases = {family: TextureAtlas(int(scene.textures["atlas_size"])) for family in TEXTURED_SLOTS}
+    shading: dict[str, list] = {s: [] for s in SLOTS}
+    emitting: dict[tuple, list] = {}
+
+    def add(mat, piece, vel):
+        v, f = piece.vertices, piece.faces
+        family = material_family(mat.kind)
+        if mat.emission is not None and max(mat.emission) > 0:
+            near = bool(np.linalg.norm(v.mean(axis=0) - cam_pos) < NEAR_EMITTER_M)
+            emitting.setdefault((tuple(mat.emission), near), []).append((v, f, mat, vel))
+        elif family in atlases:
+            uv = texturing.tile_uv(atlases[family], piece, mat.color)
+            normals = vertex_normals(v, f) if piece.normals is None else piece.normals
+            shading[family].append((v, f, mat, vel, uv, normals))
+        else:
+            shading[family].append((v, f, mat, vel))
+
+    street_pieces, object_pieces = texturing.scene_pieces(scene, library)
+    street = []
+    for part, pieces in street_pieces.items():
+        for piece in pieces:
+            add(scene.street.materials[part], piece, None)
+            street.append((piece.vertices, piece.faces))
+    per_object = []
+    for obj, parts in object_pieces:
+        vel = np.asarray(obj.velocity_m_s, np.float64) if obj.moving else None
+        meshes = []
+        for part, pieces in parts.items():
+            for piece in pieces:
+                add(obj.materials[part], piece, vel)
+                meshes.append((piece.vertices, piece.faces))
+        per_object.append((obj, meshes))
+    return shading, emitting, per_object, street, atlases
+
+
+def merge_uv(items: list) -> tuple[np.ndarray, np.ndarray]:
+    """Atlas UVs (N x 2) and vertex normals (N x 3) of a textured group's items, in the
+    order :func:`merge_group` concatenates their vertices."""
+    return (np.concatenate([np.asarray(it[4], np.float64) for it in items]),
+            np.concatenate([np.asarray(it[5], np.float64) for it in items]))
+
+
 def merge_group(items: list, glossy: bool = False) -> tuple:
     """One mesh of a group's items: ``(V, F, colours, velocities, attrs)``, per vertex;
     ``attrs`` (glossy groups only) maps :data:`GLOSSY_ATTRS` to per-vertex values."""
     vs, fs, cols, vels, gl, n = [], [], [], [], [], 0
-    for v, f, mat, vel in items:
+    for v, f, mat, vel, *_textured in items:
         vs.append(v)
         fs.append(f + n)
         n += len(v)

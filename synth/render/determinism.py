@@ -23,7 +23,6 @@ from contextlib import contextmanager
 
 import numpy as np
 
-
 #: Significand bits kept of the images the path tracer hands on (:func:`round_significand`).
 SIGNIFICANT_BITS = 12
 
@@ -111,5 +110,11 @@ def denoiser_guides(aux: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return round_significand(albedo), round_significand(normal)
 
 
-__all__ = ["SIGNIFICANT_BITS", "MAX_CHUNK_SPP", "round_significand", "spp_chunks",
-           "jit_thread_count", "denoiser_guides"]
+__all__ = [
+    "MAX_CHUNK_SPP",
+    "SIGNIFICANT_BITS",
+    "denoiser_guides",
+    "jit_thread_count",
+    "round_significand",
+    "spp_chunks",
+]

@@ -45,7 +45,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -57,13 +57,14 @@ from .buffers import (
     EMPTY_FACES,
     EMPTY_VERTICES,
     GLOSSY_ATTRS,
-    SKY_TEXELS,
     SLOTS,
     TINY_WEIGHT,
     emitter_weight,
     gather_meshes,
+    gather_textured,
     id_mesh,
     merge_group,
+    merge_uv,
     scene_key,
     sky_map,
     vertex_normals,
@@ -78,6 +79,8 @@ from .determinism import (  # noqa: F401
 )
 from .io import CLASS_COLOURS, draw_boxes, read_exr, tonemap_preview, write_exr, write_render  # noqa: F401
 from .sampling import denoise, mean_of_parts, plan_subframes, raw_noise
+from .template import MitsubaTemplates, Sensors, Template, emitter_name
+from .texturing import LibraryTextures, describe
 
 MAX_SIDE_PX = 8192
 MAX_SPP = 1 << 16
@@ -102,45 +105,14 @@ class RenderResult:
     normal: np.ndarray | None = None
 
 
-@dataclass
-class _Sensors:
-    """Thin-lens (shading) and pinhole (ids) sensors of one image size."""
-
-    sensor: object
-    sensor_params: object
-    id_sensor: object
-    id_sensor_params: object
-    size: tuple[int, int]  # (height, width)
-
-
-@dataclass
-class _Template:
-    """A loaded Mitsuba scene of fixed structure (any image size)."""
-
-    spot_slots: int
-    emitter_slots: int
-    mi_scene: object
-    params: object
-    id_scene: object  # one merged mesh of everything, no BSDF
-    id_params: object
-    key: str | None = None  # scene currently filled in
-    face_object: np.ndarray | None = None  # id-mesh triangle -> SceneObject.id (0: street)
-    moving: list = field(default_factory=list)  # (param key, base positions, velocities)
-    meshes: dict = field(default_factory=dict)  # object id -> [(V, F)] at mid-exposure
-    triangles: int = 0
-
-
 def _check_int(name: str, value, lo: int, hi: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:
         raise InputError(f"{name} = {value!r} is not allowed; allowed: an integer in [{lo}, {hi}]")
     return int(value)
 
 
-def _emitter_name(k: int) -> str:
-    return f"emitter{k:02d}"
 
-
-class Renderer(RenderBackend):
+class Renderer(MitsubaTemplates, RenderBackend):
     """Mitsuba 3 renderer (see the module docstring): a :class:`synth.render.backend.RenderBackend`.
 
     Keeps the loaded Mitsuba module, shared BSDFs, integrators and one scene template per
@@ -179,11 +151,12 @@ class Renderer(RenderBackend):
         self.dr = dr
         self.variant = self.choice.variant
         self.render_calls = 0
-        self._bsdfs: dict[str, object] = {}
+        self._bsdfs: dict[tuple, object] = {}
+        self._library_textures = LibraryTextures()
         # One template only: Dr.Jit traces every live instance of a plugin class, so a
         # second live scene would slow every mi.render call. Sensors are kept per size.
-        self._template_: _Template | None = None
-        self._sensors: dict[tuple[int, int], _Sensors] = {}
+        self._template_: Template | None = None
+        self._sensors: dict[tuple[int, int], Sensors] = {}
         self._activate()
         mi = self.mi
         # Colour: the plain path tracer (wrapping it in ``aov`` runs the path kernel twice
@@ -207,134 +180,13 @@ class Renderer(RenderBackend):
         kwargs.update(overrides)
         return cls(variant_choice, labels=config.get("labels"), **kwargs)
 
-    # ------------------------------------------------------------------ mitsuba helpers
-    def _activate(self) -> None:
-        if self.mi.variant() != self.variant:
-            self.mi.set_variant(self.variant)
-
-    def _floats(self, a) -> object:
-        """A flat float buffer of the active variant (``mi.Float`` / ``ArrayXf``)."""
-        a = np.ascontiguousarray(np.asarray(a, np.float32).ravel())
-        if self.variant.startswith("scalar"):
-            return self.dr.scalar.ArrayXf(a)
-        return self.mi.Float(a)
-
-    def _uints(self, a) -> object:
-        a = np.ascontiguousarray(np.asarray(a, np.uint32).ravel())
-        if self.variant.startswith("scalar"):
-            return self.dr.scalar.ArrayXu(a)
-        return self.mi.UInt32(a)
-
-    def _opaque(self, value: float):
-        if self.variant.startswith("scalar"):
-            return float(value)
-        return self.dr.opaque(self.mi.Float, float(value))
-
-    def _bsdf(self, family: str):
-        """The shared BSDF of a family (``glossy``, ``diffuse``, ``glass``)."""
-        if family in self._bsdfs:
-            return self._bsdfs[family]
-
-        def attr(name):
-            return {"type": "mesh_attribute", "name": name}
-
-        if family == "glass":
-            bsdf = self.mi.load_dict({"type": "thindielectric", "int_ior": 1.5, "ext_ior": 1.0})
-        elif family == "diffuse":
-            bsdf = self.mi.load_dict({"type": "twosided", "bsdf": {
-                "type": "diffuse", "reflectance": attr("vertex_color")}})
-        else:
-            bsdf = self.mi.load_dict({"type": "twosided", "bsdf": {
-                "type": "principled", "base_color": attr("vertex_color"),
-                "roughness": attr("vertex_roughness"), "metallic": attr("vertex_metallic"),
-                "clearcoat": attr("vertex_clearcoat"), "clearcoat_gloss": 0.9, "specular": 0.5}})
-        self._bsdfs[family] = bsdf
-        return bsdf
-
-    def _mesh(self, shape_id: str, v: np.ndarray, f: np.ndarray, *, kind: str | None = None,
-              emitter: bool = False):
-        """A Mitsuba mesh with a ``vertex_color`` attribute (and an area emitter)."""
-        mi = self.mi
-        props = mi.Properties()
-        if kind is not None:
-            props["bsdf"] = self._bsdf(kind)
-        if emitter:
-            props["emitter"] = mi.load_dict({
-                "type": "area", "radiance": {"type": "rgb", "value": [1.0, 1.0, 1.0]},
-                "sampling_weight": 1.0,
-            })
-        mesh = mi.Mesh(shape_id, len(v), len(f), props=props, has_vertex_normals=kind is not None)
-        mesh.set_id(shape_id)
-        if kind is not None:
-            mesh.add_attribute("vertex_color", 3, self._floats(np.zeros(3 * len(v))))
-        if kind == "glossy":
-            for name in GLOSSY_ATTRS:
-                mesh.add_attribute(name, 1, self._floats(np.zeros(len(v))))
-        params = mi.traverse(mesh)
-        params["vertex_positions"] = self._floats(v)
-        params["faces"] = self._uints(f)
-        if kind is not None:
-            params["vertex_normals"] = self._floats(vertex_normals(v, f))
-        params.update()
-        return mesh
-
-    def _sensor_dict(self, width: int, height: int, *, pinhole: bool) -> dict:
-        d = {
-            "type": "perspective" if pinhole else "thinlens",
-            "fov": 40.0, "fov_axis": "x",
-            "to_world": self.mi.ScalarTransform4f().look_at(origin=[0, 1, 0], target=[0, 1, 1], up=[0, 1, 0]),
-            "near_clip": 0.01, "far_clip": 1e5,
-            "film": {"type": "hdrfilm", "width": width, "height": height,
-                     "rfilter": {"type": "box"}, "sample_border": False},
-        }
-        if pinhole:
-            d["sampler"] = {"type": "stratified", "sample_count": 1, "jitter": False}
-        else:
-            d["aperture_radius"] = 0.001
-            d["focus_distance"] = 10.0
-            d["sampler"] = {"type": "independent"}
-        return d
-
-    def _make_template(self, spot_slots: int, emitter_slots: int) -> _Template:
-        mi = self.mi
-        d: dict = {"type": "scene"}
-        for kind in SLOTS:
-            d[kind] = self._mesh(kind, EMPTY_VERTICES, EMPTY_FACES, kind=kind)
-        for k in range(emitter_slots):
-            name = _emitter_name(k)
-            d[name] = self._mesh(name, EMPTY_VERTICES, EMPTY_FACES, kind="diffuse", emitter=True)
-        d["sun"] = {"type": "directional", "direction": [0.0, -1.0, 0.0],
-                    "irradiance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}}
-        sky = np.full((SKY_TEXELS[0], SKY_TEXELS[1], 3), 1e-3, np.float32)
-        d["sky"] = {"type": "envmap", "bitmap": mi.Bitmap(sky)}
-        for k in range(spot_slots):
-            d[f"spot{k:03d}"] = {
-                "type": "spot", "intensity": {"type": "rgb", "value": [1.0, 1.0, 1.0]},
-                "cutoff_angle": 35.0, "beam_width": 20.0,
-                "to_world": mi.ScalarTransform4f().look_at(origin=[0, -1e4, 0], target=[0, -1e4, 1], up=[0, 1, 0]),
-            }
-        mi_scene = mi.load_dict(d)
-        id_scene = mi.load_dict({"type": "scene", "ids": self._mesh("ids", EMPTY_VERTICES, EMPTY_FACES)})
-        return _Template(spot_slots, int(emitter_slots), mi_scene, mi.traverse(mi_scene),
-                         id_scene, mi.traverse(id_scene))
-
-    def _sensors_for(self, width: int, height: int) -> _Sensors:
-        key = (width, height)
-        if key not in self._sensors:
-            if len(self._sensors) >= 4:  # bounded
-                self._sensors.pop(next(iter(self._sensors)))
-            mi = self.mi
-            sensor = mi.load_dict(self._sensor_dict(width, height, pinhole=False))
-            id_sensor = mi.load_dict(self._sensor_dict(width, height, pinhole=True))
-            self._sensors[key] = _Sensors(sensor, mi.traverse(sensor), id_sensor,
-                                          mi.traverse(id_sensor), (height, width))
-        return self._sensors[key]
-
-    def _template(self, scene, groups) -> _Template:
+    def _template(self, scene, groups) -> Template:
         need_spots = len(scene.lighting.spots)
         need_em = len(groups)
+        atlas_size = None if scene.textures is None else int(scene.textures["atlas_size"])
         t = self._template_
-        if t is None or t.spot_slots < need_spots or t.emitter_slots < need_em:
+        if t is None or t.spot_slots < need_spots or t.emitter_slots < need_em \
+                or t.atlas_size != atlas_size:
             old = (t.spot_slots, t.emitter_slots) if t else (0, 0)
             spots = max(8, math.ceil(need_spots / 8) * 8, old[0])
             ems = max(EMITTER_SLOTS, math.ceil(need_em / 4) * 4, old[1])
@@ -342,7 +194,7 @@ class Renderer(RenderBackend):
             import gc
 
             gc.collect()
-            t = self._make_template(spots, ems)
+            t = self._make_template(spots, ems, atlas_size)
             self._template_ = t
         return t
 
@@ -364,20 +216,27 @@ class Renderer(RenderBackend):
             else:
                 params.set_property(cur, value_type, value)
 
-    def _set_mesh(self, params, name: str, v, f, colors=None, attrs: Mapping | None = None) -> None:
+    def _set_mesh(self, params, name: str, v, f, colors=None, attrs: Mapping | None = None,
+                  uv_normals: tuple | None = None) -> None:
+        """Fill mesh slot ``name``: positions, faces and either per-vertex ``colors`` (and
+        normals from the faces) or, for a textured slot, ``uv_normals`` = (UVs, normals)."""
         self._assign(params, f"{name}.vertex_positions", self._floats(v))
         self._assign(params, f"{name}.faces", self._uints(f))
-        if colors is not None:
+        if uv_normals is not None:
+            self._assign(params, f"{name}.vertex_texcoords", self._floats(uv_normals[0]))
+            self._assign(params, f"{name}.vertex_normals", self._floats(uv_normals[1]))
+        elif colors is not None:
             self._assign(params, f"{name}.vertex_color", self._floats(colors))
             self._assign(params, f"{name}.vertex_normals", self._floats(vertex_normals(v, f)))
         for key, values in (attrs or {}).items():
             self._assign(params, f"{name}.{key}", self._floats(values))
 
-    def _fill(self, t: _Template, scene, gathered) -> None:
+    def _fill(self, t: Template, scene, gathered) -> None:
         """Put ``scene`` into the template (geometry, materials, lights)."""
         P = t.params
         cam_pos = np.asarray(scene.camera.position_m, np.float64)
-        shading, emitting, per_object, street = gathered
+        shading, emitting, per_object, street = gathered[:4]
+        atlases = gathered[4] if len(gathered) > 4 else {}
         moving = []
 
         def track(name, V, vel):
@@ -387,16 +246,20 @@ class Renderer(RenderBackend):
         for family in SLOTS:
             items = shading[family]
             glossy = family == "glossy"
+            textured = family in atlases
+            if textured:
+                self._set_atlas(P, family, atlases[family].pixels)
             if not items:
                 empty = {name: np.zeros(3) for name in GLOSSY_ATTRS} if glossy else None
-                self._set_mesh(P, family, EMPTY_VERTICES, EMPTY_FACES, np.zeros((3, 3)), empty)
+                uvn = (np.zeros((3, 2)), vertex_normals(EMPTY_VERTICES, EMPTY_FACES)) if textured else None
+                self._set_mesh(P, family, EMPTY_VERTICES, EMPTY_FACES, np.zeros((3, 3)), empty, uvn)
                 continue
             V, F, C, vel, attrs = merge_group(items, glossy)
-            self._set_mesh(P, family, V, F, C, attrs)
+            self._set_mesh(P, family, V, F, C, attrs, merge_uv(items) if textured else None)
             track(family, V, vel)
         used = 0
         for (emission, _near), items in sorted(emitting.items(), key=lambda kv: str(kv[0])):
-            name = _emitter_name(used)
+            name = emitter_name(used)
             used += 1
             V, F, C, vel, _ = merge_group(items)
             self._set_mesh(P, name, V, F, C)
@@ -404,7 +267,7 @@ class Renderer(RenderBackend):
             P[f"{name}.emitter.sampling_weight"] = emitter_weight(items, emission, cam_pos)
             track(name, V, vel)
         for k in range(used, t.emitter_slots):
-            name = _emitter_name(k)
+            name = emitter_name(k)
             self._set_mesh(P, name, EMPTY_VERTICES, EMPTY_FACES, np.zeros((3, 3)))
             P[f"{name}.emitter.radiance.value"] = self.mi.Color3f(0.0, 0.0, 0.0)
             P[f"{name}.emitter.sampling_weight"] = TINY_WEIGHT
@@ -417,9 +280,16 @@ class Renderer(RenderBackend):
         t.moving = moving
         t.meshes = {obj.id: m for obj, m in per_object}
         t.triangles = sum(len(f) for _, m in per_object for _, f in m)
+        t.atlas_stats = describe(atlases) if atlases else None
         t.key = scene_key(scene)
 
-    def _fill_lights(self, t: _Template, lt, cam_pos: np.ndarray) -> None:
+    def _set_atlas(self, P, family: str, pixels: np.ndarray) -> None:
+        """Replace a family's atlas bitmap by ``pixels`` (the same shape: no kernel is
+        recompiled, only the array's contents change)."""
+        name = "base_color" if family == "glossy" else "reflectance"
+        P[f"{family}.bsdf.brdf_0.{name}.data"] = self.mi.TensorXf(np.ascontiguousarray(pixels))
+
+    def _fill_lights(self, t: Template, lt, cam_pos: np.ndarray) -> None:
         """Sun, sky map and spot lights of the template (``params.update()`` left to the
         caller)."""
         mi, P = self.mi, t.params
@@ -451,7 +321,7 @@ class Renderer(RenderBackend):
                 P[f"{key}.intensity.value"] = mi.Color3f(0.0, 0.0, 0.0)
                 P[f"{key}.sampling_weight"] = TINY_WEIGHT
 
-    def _set_camera(self, t: _Sensors, camera) -> None:
+    def _set_camera(self, t: Sensors, camera) -> None:
         to_world = self.mi.ScalarTransform4f().look_at(
             origin=list(camera.position_m), target=list(camera.look_at_m), up=list(camera.up))
         for params, thin in ((t.sensor_params, True), (t.id_sensor_params, False)):
@@ -462,7 +332,7 @@ class Renderer(RenderBackend):
                 params["focus_distance"] = self._opaque(camera.focus_distance_m)
             params.update()
 
-    def _set_time(self, t: _Template, time_s: float) -> None:
+    def _set_time(self, t: Template, time_s: float) -> None:
         """Move the moving parts to ``time_s`` after mid-exposure (in-place update)."""
         if not t.moving:
             return
@@ -501,7 +371,8 @@ class Renderer(RenderBackend):
         t = self._template_
         reused = t is not None and t.key == key
         if not reused:
-            gathered = gather_meshes(scene)
+            gathered = gather_meshes(scene) if scene.textures is None \
+                else gather_textured(scene, self._library_textures)
             t = self._template(scene, gathered[1])
             self._fill(t, scene, gathered)
         sens = self._sensors_for(width, height)
@@ -541,6 +412,7 @@ class Renderer(RenderBackend):
             "mitsuba_render_calls": passes["calls"],
             "reused_scene": bool(reused),
             "triangles": int(t.triangles),
+            **({"textures": t.atlas_stats} if t.atlas_stats else {}),
             "denoised": self.denoise,
             "denoiser": ("Intel Open Image Denoise (pyoidn) RT filter, hdr, albedo + normal "
                          f"guides ({passes['aux_spp'] * k} spp)") if self.denoise else None,
@@ -560,7 +432,7 @@ class Renderer(RenderBackend):
                             albedo=albedo if self.keep_aovs else None,
                             normal=normal if self.keep_aovs else None)
 
-    def _passes(self, t: _Template, sens: _Sensors, scene, k: int, counts: list, seed: int,
+    def _passes(self, t: Template, sens: Sensors, scene, k: int, counts: list, seed: int,
                 threads: int) -> dict:
         """The ``mi.render`` calls of one render (each on ``threads`` Dr.Jit threads).
 

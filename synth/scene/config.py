@@ -26,12 +26,16 @@ from ..errors import InputError
 
 DEFAULT_CONFIG_PATH = Path(__file__).resolve().parents[2] / "scenes" / "street.yaml"
 #: Top-level config sections this module validates; every other section (for example
-#: ``exposure``, owned by the sensor model) is passed through untouched.
+#: ``exposure``, owned by the sensor model) is passed through untouched. ``textures``
+#: (optional, like ``assets``: absent means flat colours, and the scenes and bytes of
+#: every config written before it) turns on procedural and library textures.
 OWN_SECTIONS = ("objects", "street", "lighting", "camera", "labels", "render")
 #: Own sections that are validated only when present: a config without ``assets`` (every
 #: config written before the asset library, e.g. ``datasets/bench.yaml``) stays procedural
 #: and its validated form has no ``assets`` key, so its datasets keep their bytes.
-OPTIONAL_SECTIONS = ("assets",)
+OPTIONAL_SECTIONS = ("assets", "textures")
+#: Texture atlas sizes (texels per side) a config may ask for (``textures.atlas_size``).
+TEXTURE_ATLAS_SIZES = (256, 512, 1024, 2048)
 #: Object slots a library model can fill (``assets.library_share``): the target classes
 #: (pedestrians and parked bicycles; riders and ridden bicycles stay procedural), sidewalk
 #: props (in place of a procedural box) and vegetation (in place of a tree or bush).
@@ -187,6 +191,10 @@ SCHEMA: dict[str, Any] = {
             ("vegetation", 0.5))},
         "vehicles": _ir([0, 2], 0, 10),
     },
+    "textures": {
+        "enabled": _Spec("bool", True),
+        "atlas_size": _i(1024, 256, 2048),
+    },
     "render": {
         "max_depth": _i(5, 1, 64),
         "denoise": _Spec("bool", True),
@@ -307,6 +315,9 @@ def validate_config(config: Mapping, source: str = "config") -> dict:
     for key in OPTIONAL_SECTIONS:
         if key in config:
             out[key] = _validate_section(SCHEMA[key], config[key], source, key)
+    if "textures" in out and out["textures"]["atlas_size"] not in TEXTURE_ATLAS_SIZES:
+        raise _bad(source, "textures.atlas_size", out["textures"]["atlas_size"],
+                   f"one of {', '.join(map(str, TEXTURE_ATLAS_SIZES))}")
     lab = out["labels"]
     if lab["difficult_below_frame_fraction"] < lab["drop_below_frame_fraction"]:
         raise InputError(

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import InputError
 from . import sky as skymod
-from .config import is_finite_number
+from .config import TEXTURE_ATLAS_SIZES, is_finite_number
 
 CLASSES = ("car", "person", "bicycle")
 LIGHTING_KINDS = ("sunsky", "overcast", "night")
@@ -305,11 +305,21 @@ class Scene:
     lighting: Lighting
     camera: CameraSpec
     seed: int | None = None
+    #: ``{"atlas_size": S, "seed": int}`` for a textured scene (the seed of the one
+    #: generator its tiles are drawn from, drawn last by the sampler); None: flat colours
+    #: (and then absent from :meth:`to_dict`, so flat scenes keep their bytes).
+    textures: dict | None = None
 
     def __post_init__(self):
         ids = [o.id for o in self.objects]
         if len(set(ids)) != len(ids):
             raise InputError("scene object ids must be unique")
+        tx = self.textures
+        if tx is not None and (not isinstance(tx, Mapping) or set(tx) != {"atlas_size", "seed"}
+                               or tx["atlas_size"] not in TEXTURE_ATLAS_SIZES
+                               or not isinstance(tx["seed"], int) or tx["seed"] < 0):
+            raise InputError(f"scene textures {tx!r} must be {{'atlas_size': one of "
+                             f"{TEXTURE_ATLAS_SIZES}, 'seed': an integer >= 0}}")
 
     def with_camera(self, **changes) -> Scene:
         """A copy with camera fields replaced (``f_number``, ``exposure_time_s``, ...).
@@ -335,8 +345,12 @@ class Scene:
         return tuple(o for o in self.objects if o.cls is not None)
 
     def to_dict(self) -> dict:
-        """JSON-able dict (lists for tuples); :meth:`from_dict` inverts it exactly."""
-        return _jsonable(dataclasses.asdict(self))
+        """JSON-able dict (lists for tuples); :meth:`from_dict` inverts it exactly. A flat
+        scene has no ``textures`` key."""
+        d = _jsonable(dataclasses.asdict(self))
+        if d.get("textures") is None:
+            d.pop("textures", None)
+        return d
 
     @classmethod
     def from_dict(cls, d: Mapping) -> Scene:
@@ -362,6 +376,8 @@ class Scene:
         lt = self.lighting
         library = sorted({str(o.params["asset_id"]) for o in self.objects if o.asset == "library"})
         extra = {"library_assets": library} if library else {}  # absent: all procedural
+        if self.textures is not None:
+            extra["texture_atlas_size"] = self.textures["atlas_size"]
         return {
             "lighting": lt.kind,
             "illuminance_lux": round(lt.illuminance_lux, 4),
@@ -440,8 +456,10 @@ def _scene_from_dict(d: Mapping) -> Scene:
         c[k] = _t3(c[k])
     camera = CameraSpec(**c)
     seed = d.get("seed")
+    tx = d.get("textures")
+    textures = None if tx is None else {"atlas_size": int(tx["atlas_size"]), "seed": int(tx["seed"])}
     return Scene(objects=tuple(objs), street=street, lighting=lighting, camera=camera,
-                 seed=None if seed is None else int(seed))
+                 seed=None if seed is None else int(seed), textures=textures)
 
 
 

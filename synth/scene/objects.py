@@ -20,6 +20,12 @@ import numpy as np
 
 from .data import Material
 
+#: Bounds of every reflectance the renderer is given, per channel (linear RGB): flat colours
+#: (:func:`jitter_color`, the library's fixed parts) and every texel of a texture atlas
+#: (:mod:`synth.render.tiles`). Real surfaces lie inside it (fresh snow ~0.9, black
+#: velvet / soot ~0.01-0.02).
+ALBEDO_RANGE = (0.002, 0.92)
+
 
 # --------------------------------------------------------------------------- value draws
 def uniform_in(rng: np.random.Generator, lohi: Sequence[float], log: bool = False) -> float:
@@ -62,7 +68,7 @@ def jitter_color(rng: np.random.Generator, color, amount: float = 0.08,
     """``color`` with each channel scaled by ``exp(N(0, amount))``, clipped to an albedo in
     [0.002, 0.92]."""
     c = np.asarray(color) * np.exp(rng.normal(0.0, amount, 3))
-    return tuple(float(v) for v in np.clip(c, 0.002, 0.92))  # type: ignore[return-value]
+    return tuple(float(v) for v in np.clip(c, *ALBEDO_RANGE))  # type: ignore[return-value]
 
 
 # --------------------------------------------------------------------------- materials

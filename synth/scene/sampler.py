@@ -3,7 +3,8 @@
 :func:`sample_scene` draws every random choice from ONE ``numpy.random.Generator`` that
 the caller passes in, in a fixed order: the street, the sun and sky, the camera, then the
 objects (cars, bicycles with their riders, pedestrians, street lamps, sidewalk
-distractors, buildings) and last the focus distance. Same config + same seed gives the
+distractors, buildings), the focus distance and last, when the config's ``textures`` are
+enabled, the seed of the scene's texture tiles. Same config + same seed gives the
 same scene (and, through the renderer, the same bytes). Changing the order of any draw
 changes the scenes of every dataset ``synth generate`` makes.
 
@@ -435,8 +436,12 @@ def sample_scene(config: Mapping, rng: np.random.Generator, *, seed: int | None 
     add_buildings(build, street_cfg, objects_cfg["distractors"]["buildings_per_side"], night,
                    window_emission)
     camera = dataclasses.replace(camera, focus_distance_m=_focus_distance_m(build, camera_cfg))
+    textures = None  # drawn last: a textured scene is its flat scene plus its tiles' seed
+    if config.get("textures", {}).get("enabled"):
+        textures = {"atlas_size": int(config["textures"]["atlas_size"]),
+                    "seed": int(rng.integers(0, 2**31 - 1))}
 
     lighting = Lighting(lamps_on=bool(lamps_on), lamp_illuminance_lux=lamp_lux,
                         spots=tuple(build.spots), **sun_and_sky)
     return Scene(objects=tuple(build.objects), street=street, lighting=lighting, camera=camera,
-                 seed=int(seed))
+                 seed=int(seed), textures=textures)
