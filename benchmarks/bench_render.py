@@ -10,7 +10,14 @@
    renders) raw at 16 / 64 spp and denoised at 64 spp, and the ISO above which sensor
    noise dominates it, for a PASCAL-RAW-like pixel (assumptions printed).
 
+4. Textures (issue 22): render time per scene of textured scenes (``textures:`` on, the
+   same scenes otherwise) against the flat ones, same resolution and spp, in one run:
+   flat, textured, flat again (a block each, one renderer per block after a warm-up render
+   of a scene outside the timed set, since a renderer holds one template), the ratio
+   over the mean of the two flat blocks (load drift shows as their difference).
+
     .venv/bin/python benchmarks/bench_render.py [--quick] [--width 600 --height 400]
+    .venv/bin/python benchmarks/bench_render.py --textures-only --width 240 --height 160 --spp 16
 """
 
 from __future__ import annotations
@@ -107,14 +114,59 @@ def timed_render(renderer, scene, seed, width, height, spp, out_dir):
             "noise": s["noise_floor"], "subframes": s["subframes"]}
 
 
+def textures_ratio(width: int, height: int, spp: int, seeds: list[int]) -> dict:
+    """Seconds (wall and CPU) per scene, flat / textured / flat, and the ratio (part 4)."""
+    import dataclasses
+    import gc
+
+    from synth.render.renderer import Renderer
+    from synth.render.variant import choose_variant
+    from synth.scene import sample_scene, validate_config
+
+    cfg = validate_config({"textures": {"atlas_size": 1024}})
+    scenes = [sample_scene(cfg, np.random.default_rng(sd), seed=sd) for sd in [99] + seeds]
+    blocks = {}
+    for name in ("flat", "textured", "flat again"):
+        r = Renderer(choose_variant(override="llvm_ad_rgb"), denoise=False)
+        textured = name == "textured"
+        todo = [s if textured else dataclasses.replace(s, textures=None) for s in scenes]
+        r.render(todo[0], width=width, height=height, spp=spp, seed=0)  # warm-up: kernels
+        wall, cpu = [], []
+        for s in todo[1:]:
+            c0, t0 = time.process_time(), time.perf_counter()
+            r.render(s, width=width, height=height, spp=spp, seed=int(s.seed))
+            wall.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
+        blocks[name] = (sum(wall) / len(wall), sum(cpu) / len(cpu))
+        print(f"  {name:<11} {blocks[name][0]:7.2f} s wall, {blocks[name][1]:7.2f} CPU-s per scene "
+              f"(load average {os.getloadavg()[0]:.1f})")
+        del r
+        gc.collect()
+    flat_wall = (blocks["flat"][0] + blocks["flat again"][0]) / 2
+    flat_cpu = (blocks["flat"][1] + blocks["flat again"][1]) / 2
+    ratio = {"wall": blocks["textured"][0] / flat_wall, "cpu": blocks["textured"][1] / flat_cpu}
+    print(f"  textured / flat: {ratio['wall']:.2f}x wall, {ratio['cpu']:.2f}x CPU time "
+          f"({width} x {height}, {spp} spp, scenes {seeds}; goal of issue 22: at most 2x)")
+    return ratio
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--width", type=int, default=600)
     ap.add_argument("--height", type=int, default=400)
     ap.add_argument("--quick", action="store_true", help="300 x 200, fewer scenes")
+    ap.add_argument("--textures-only", action="store_true",
+                    help="only part 4: textured against flat scenes")
+    ap.add_argument("--spp", type=int, default=16, help="spp of part 4")
+    ap.add_argument("--texture-scenes", type=int, default=3, help="scenes of part 4")
     args = ap.parse_args()
     if args.quick:
         args.width, args.height = 300, 200
+    if args.textures_only:
+        print(f"bench_render, textures: {args.width} x {args.height}, {args.spp} spp, llvm_ad_rgb, "
+              f"no denoising; {os.cpu_count()} CPUs")
+        textures_ratio(args.width, args.height, args.spp, list(range(args.texture_scenes)))
+        return 0
     from synth.render.renderer import Renderer
     from synth.render.variant import choose_variant
     from synth.scene import load_scene_config
@@ -212,6 +264,8 @@ def main() -> int:
         print(f"  {s.lighting.kind:<9} ({sd:>3})   {pct(r16)}    {pct(r64)}    {pct(d64)}      "
               f"{crossover_iso(r64, 25):>8} / {crossover_iso(d64, 25):<8}              "
               f"{crossover_iso(r64, 1):>8} / {crossover_iso(d64, 1)}")
+    print("\n  textures: render time per scene, textured against flat (same scenes)")
+    textures_ratio(W, H, 16, [sd for sd, _ in scenes])
     print(f"\n  files written under {tmp}")
     return 0
 

@@ -154,13 +154,15 @@ def test_every_texel_of_a_scenes_atlases_is_in_the_albedo_bounds(scenes):
 
 @pytest.fixture(scope="module")
 def renders(scenes):
-    """Flat and textured renders of one scene, then a second textured scene with Dr.Jit's
-    kernel history on, then the first again in a new renderer."""
+    """Flat and textured renders of one scene, then the same scene with other textures (a
+    new tiles' seed: other atlas contents and UVs, the same geometry) with Dr.Jit's kernel
+    history on, then the first again in a new renderer."""
     import drjit as dr
 
     from synth.render.renderer import Renderer
 
-    a, b = scenes
+    a = scenes[0]
+    b = dataclasses.replace(a, textures={"atlas_size": 512, "seed": a.textures["seed"] + 1})
     r = Renderer(denoise=False)
     out = {"flat": r.render(dataclasses.replace(a, textures=None), width=W, height=H, spp=SPP,
                             seed=1)}
@@ -187,13 +189,14 @@ def test_textured_render_differs_from_flat_and_is_deterministic(renders):
     assert renders["a_again"].radiance.tobytes() == tex.radiance.tobytes()
 
 
-def test_a_second_textured_scene_refills_the_atlases_without_compiling(renders):
+def test_new_textures_refill_the_atlases_without_compiling(renders):
     seen = {k["hash"] for k in renders["a_kernels"]}
     launched = renders["b_kernels"]
     assert launched, "no kernel history: Dr.Jit's KernelHistory flag had no effect"
     new = [k for k in launched if k["hash"] not in seen or not k["cache_hit"] or k["cache_disk"]]
     assert not new, f"{len(new)} of {len(launched)} kernels were not in memory already"
     assert renders["b"].stats["reused_scene"] is False
+    assert not np.array_equal(renders["b"].radiance, renders["a"].radiance)
 
 
 def test_a_sunlit_textured_road_shows_its_texels_within_the_albedo_bounds():
@@ -220,4 +223,5 @@ def test_a_sunlit_textured_road_shows_its_texels_within_the_albedo_bounds():
     assert road.sum() > 200
     assert albedo["flat"][road].std() < 0.003  # one colour: only the footprint blurs it
     assert albedo["tex"][road].std() > 0.006  # cracks, patches, speckle, manholes
-    assert albedo["tex"].min() >= ALBEDO_RANGE[0] * 0.9 and albedo["tex"].max() <= ALBEDO_RANGE[1] * 1.03
+    lit = albedo["tex"][road]  # sunlit asphalt (no sky: elsewhere shadows read as black)
+    assert lit.min() >= ALBEDO_RANGE[0] * 0.9 and lit.max() <= ALBEDO_RANGE[1] * 1.03
