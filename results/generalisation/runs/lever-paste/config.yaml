@@ -1,9 +1,9 @@
 train:
-  data: [datasets/bench#train]
-  out: runs/lever-paste
+  data: [/work/main/datasets/bench#train]
+  out: /work/main/runs/lever-paste
   model: raw
   representation: packed
-  val: [datasets/bench#test]
+  val: [/work/main/datasets/bench#test]
   epochs: 12
   batch: 4
   lr: 0.02
