@@ -277,3 +277,21 @@ def test_summary_says_why_blocks_were_dropped(tmp_path):
     curve = summary["iso"]["800"]["curves"]["G"]
     assert sum(curve["points"]["blocks"]) == curve["blocks"]
     assert curve["blocks"] + dropped["outlier_points"] <= blocks["smooth"]
+
+
+@pytest.mark.parametrize("block", [8, 4])
+def test_kept_blocks_median_factor_matches_white_noise(block):
+    """The median HH mean square of white-noise blocks that pass the smooth tests, over the
+    variance, is SMOOTH_MEDIAN_FACTOR's (for 16 coefficients it is 7.6 % above the plain
+    chi-square median the tests would otherwise leave as a bias in S and O)."""
+    from synth.analysis.calibration.noise import median_chi2_factor, smooth_median_factor
+
+    rng = np.random.default_rng(11)
+    stats = BlockStats.concatenate([block_stats(0.3 + 0.01 * rng.standard_normal((512, 512)), block)
+                                    for _ in range(4)])
+    kept = stats.hh[stats.smooth()] / 1e-4
+    k = block * block
+    se = 1.2533 * math.sqrt(2.0 / k) / math.sqrt(len(kept))
+    assert float(np.median(kept)) == pytest.approx(smooth_median_factor(k), abs=4 * se)
+    if block == 4:  # the chi-square median alone would be off by more than the noise
+        assert abs(float(np.median(kept)) - median_chi2_factor(k)) > 10 * se

@@ -33,8 +33,11 @@ def print_summary(summary: dict) -> None:
     print(f"wrote {summary['profile']} from {summary['files_used']} of "
           f"{summary['files_read']} files read")
     for iso, entry in summary["iso"].items():
-        cells = "  ".join(f"{c}: S {v['S']:.4g} O {v['O']:.4g} ({v['blocks']} blocks, "
-                          f"residual {v['residual']:.3f})" for c, v in entry["curves"].items())
+        cells = "  ".join(
+            f"{c}: S {v['S']:.4g} O {v['O']:.4g}"
+            f"{'' if entry['blocks'][c].get('O_pinned') else ' (O not pinned)'} "
+            f"({v['blocks']} blocks of {entry['blocks'][c]['block']}, residual "
+            f"{v['residual']:.3f})" for c, v in entry["curves"].items())
         print(f"  ISO {iso} ({entry['files']} files)  {cells}")
     for key, fit in summary["fits"].items():
         print(f"  {key}: {fit['value']} ({fit['files']} files, residual {fit['residual']:.3f})")

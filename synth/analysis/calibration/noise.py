@@ -22,12 +22,17 @@ texture); it is fitted and reported, never written into a profile.
    shading that bends, texture at the scale of the block). Photographs need all four;
    test ramps pass them all.
 3. :func:`binned_points`: smooth blocks grouped by level (narrow groups where blocks are
-   dense, at most ``1 / bins`` wide unless that leaves fewer than ``min_blocks``): level = mean of the blocks' levels, variance =
-   median of their HH mean squares over the median of ``chi^2_k / k`` (``k`` coefficients).
+   dense, at most ``1 / bins`` wide unless that leaves fewer than ``min_blocks``): level =
+   mean of the blocks' levels, variance = median of their HH mean squares over the median
+   that white noise gives among the blocks kept (:func:`smooth_median_factor`: the tests
+   look at HH, which shifts it above ``chi^2_k / k``'s median for small blocks).
 4. :func:`fit_noise_curve`: robust (soft-L1) weighted least squares of the points against
    the *clipped* model (mean and variance of a Gaussian censored at ``x_lo`` and 1,
    :func:`clipped_moments`), so points near black and white count with their clipping;
-   each point's residual is scaled by its standard error, so it weighs as its blocks.
+   each point's residual is scaled by its standard error, so it weighs as its blocks. The
+   Jacobian at the solution gives ``S`` and ``O`` their standard errors
+   (:func:`parameter_rel_se`): ``O`` is pinned only by points near black, where it is a
+   large share of the variance.
 5. :func:`fit_without_outliers`: points far above the first fit (texture that passed the
    tests, pooled into one level) are left out and the curve refitted once.
 """
@@ -173,6 +178,21 @@ def median_chi2_factor(k: int) -> float:
     return (1.0 - 2.0 / (9.0 * k)) ** 3
 
 
+#: Median HH mean square over the variance among white-noise blocks that *pass* the tests of
+#: :meth:`BlockStats.rejections`, by coefficients per block. The tests look at HH (a block
+#: whose HH happens to be low fails the edge test, one whose HH is high the texture test), so
+#: for small blocks the kept ones are not a plain ``chi^2_k / k`` sample: for 16 coefficients
+#: the median is 7.6 % above the chi-square median. Measured on 2^20-pixel white-noise planes
+#: (``tests/test_calibrate.py`` checks both against a fresh simulation).
+SMOOTH_MEDIAN_FACTOR = {64: 0.9933, 16: 1.0322}
+
+
+def smooth_median_factor(k: int) -> float:
+    """Median of a kept block's HH mean square over the noise variance (see
+    :data:`SMOOTH_MEDIAN_FACTOR`; other sizes: :func:`median_chi2_factor`)."""
+    return SMOOTH_MEDIAN_FACTOR.get(int(k), median_chi2_factor(k))
+
+
 @dataclass
 class NoisePoints:
     """Binned noise estimates: level ``x``, variance, and the blocks each point rests on."""
@@ -208,7 +228,7 @@ def binned_points(stats: BlockStats, *, bins: int = 40, min_blocks: int = 8,
     min_blocks = max(int(min_blocks), 1)
     target = max(min_blocks, len(level) // (2 * bins))
     k = max(stats.coefficients, 1)
-    factor = median_chi2_factor(k)
+    factor = smooth_median_factor(k)
     xs, vs, ns = [], [], []
     start = 0
     while len(level) - start >= min_blocks:
@@ -300,6 +320,11 @@ class NoiseCurve:
     ``residual``: RMS relative deviation of the points from the fitted clipped model, each
     point weighted by its blocks;
     ``blocks``: smooth blocks used; ``files``: files pooled; points for plots and reports.
+    ``S_rel_se``, ``O_rel_se``: relative standard errors of ``S`` and ``O`` from the fit's
+    Jacobian (Gauss-Newton covariance, scaled up by the reduced chi-square when the points
+    scatter more than their block counts explain); ``O_share``: the largest share ``O``
+    has in the model variance at any point (``O / (S x + O + P x^2)`` at the darkest one).
+    Without smooth area near black, ``O`` adds little to any point and stays unpinned.
     """
 
     S: float
@@ -310,9 +335,14 @@ class NoiseCurve:
     files: int
     x_range: list[float]
     points: dict = field(default_factory=dict)
+    S_rel_se: float = math.inf
+    O_rel_se: float = math.inf
+    O_share: float = 0.0
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """Plain values; a standard error that no fit bounds (``inf``) becomes ``None``."""
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                for k, v in asdict(self).items()}
 
     def std_at(self, x: np.ndarray) -> np.ndarray:
         """Unclipped noise standard deviation at normalised level ``x``."""
@@ -376,12 +406,30 @@ def fit_noise_curve(points: NoisePoints, *, lo: float = 0.0, hi: float = 1.0,
     model = clipped_variance_at(points.x, [s, o, p], lo, hi, step)
     rel = (points.variance - model) / np.maximum(model, 1e-30)
     weights = points.blocks / points.blocks.sum()
+    rel_se = parameter_rel_se(result, scale[:n_params])
+    signal = np.maximum(points.x, 0.0)
+    o_share = o / np.maximum(s * signal + o + p * signal * signal, 1e-30)
     return NoiseCurve(S=float(s), O=float(o), P=float(p),
                       residual=float(np.sqrt(np.sum(weights * rel * rel))),
                       blocks=int(points.blocks.sum()), files=int(files),
                       x_range=[float(points.x.min()), float(points.x.max())],
                       points={"x": points.x.tolist(), "variance": points.variance.tolist(),
-                              "blocks": points.blocks.tolist()})
+                              "blocks": points.blocks.tolist()},
+                      S_rel_se=float(rel_se[0]), O_rel_se=float(rel_se[1]),
+                      O_share=float(o_share.max()))
+
+
+def parameter_rel_se(result, scale: np.ndarray) -> np.ndarray:
+    """Relative standard errors of the fitted parameters of a :func:`scipy.optimize.least_squares`
+    result whose residuals are already in standard errors: ``sqrt(diag((J^T J)^+) chi2_red)``
+    over the value, ``chi2_red = max(1, 2 cost / (m - n))`` (``inf`` for a value of 0)."""
+    jac = np.asarray(result.jac, dtype=np.float64)
+    m, n = jac.shape
+    chi2_red = max(1.0, 2.0 * float(result.cost) / max(m - n, 1))
+    cov = np.linalg.pinv(jac.T @ jac) * chi2_red
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0)) * scale
+    value = np.asarray(result.x, dtype=np.float64) * scale
+    return np.where(value > 0, se / np.maximum(value, 1e-300), np.inf)
 
 
 def fit_without_outliers(points: NoisePoints, *, outlier_se: float = OUTLIER_SE, **kwargs

@@ -2,9 +2,11 @@
 
 :func:`iso_noise_curves` pools the smooth blocks of every file of one ISO, per channel
 (R, G, B; both green planes pool), and fits :func:`synth.analysis.calibration.noise.fit_without_outliers`;
-``blocks`` of each ISO records per channel the blocks seen, kept, and dropped by reason
+``blocks`` of each ISO records per channel the block size used (``--block`` or half of it,
+whichever gives ``S`` the smaller standard error), the blocks seen, kept, and dropped by reason
 (``edge``, ``spike``, ``texture``, ``not_flat``, ``constant``, and ``outlier_points``: the
-blocks of points left out of the fit).
+blocks of points left out of the fit), and ``O_pinned``: whether ``O``'s standard error
+is within :data:`MAX_O_REL_SE` (frames without dark smooth area give ``S`` only).
 :func:`fit_sensor` turns the green curves into the model of :mod:`synth.sensor` (one
 photosite per raw value, as in a camera's own raw file):
 
@@ -42,6 +44,12 @@ MIN_SMOOTH_BLOCKS = 100
 MIN_POINTS = 6
 #: A curve whose RMS relative residual exceeds this is reported as unreliable.
 MAX_RESIDUAL = 0.3
+#: A curve's ``O`` with a larger relative standard error is not used (half the 30 % target:
+#: without smooth area near black, ``O`` is a small share of every point's variance).
+MAX_O_REL_SE = 0.15
+#: A curve whose ``S`` has a larger relative standard error is reported as unreliable (too
+#: few smooth blocks, or their variance scatters far more than noise would).
+MAX_S_REL_SE = 0.2
 
 
 @dataclass
@@ -94,58 +102,105 @@ def iso_key(iso: float | None) -> float | None:
     return None if iso is None else float(round(iso))
 
 
+def channel_curve(entry: IsoCurves, letter: str, pooled: Mapping[int, BlockStats], *,
+                  lo: float, files: int, min_blocks: int, quadratic: bool) -> None:
+    """Fit one channel of one ISO into ``entry`` (curve, unreliable or a problem).
+
+    ``pooled``: block size -> the ISO's pooled statistics of the channel, largest first.
+    Every size with :data:`MIN_SMOOTH_BLOCKS` smooth blocks and :data:`MIN_POINTS` points
+    is fitted and the curve with the smallest standard error of ``S`` kept (smaller blocks
+    fit between the edges of small or busy frames; larger ones estimate each block better).
+    """
+    fits = []
+    for block, stats in pooled.items():
+        smooth = int(stats.smooth().sum())
+        points = binned_points(stats, min_blocks=min_blocks)
+        record = {"block": block, "total": len(stats.hh), "smooth": smooth,
+                  "dropped": stats.rejection_counts(), "points": len(points)}
+        if smooth < MIN_SMOOTH_BLOCKS or len(points) < MIN_POINTS:
+            fits.append((math.inf, record, None))
+            continue
+        curve, outliers = fit_without_outliers(points, lo=lo, hi=1.0, step=1.0 / entry.span,
+                                               files=files, quadratic=quadratic)
+        record["dropped"]["outlier_points"] = int(outliers.blocks.sum())
+        record["outlier_points"] = {"x": outliers.x.tolist(), "blocks": outliers.blocks.tolist()}
+        fits.append((math.inf if curve is None else curve.S_rel_se, record, curve))
+    _, record, curve = min(fits, key=lambda f: (f[0], -f[1]["smooth"]))
+    entry.blocks[letter] = record
+    iso = entry.iso
+    if record["smooth"] < MIN_SMOOTH_BLOCKS or record["points"] < MIN_POINTS:
+        entry.problems.append(f"ISO {iso:g} {letter}: not enough smooth area ({record['smooth']} "
+                              f"smooth blocks of {record['block']} x {record['block']}, "
+                              f"{record['points']} points; need {MIN_SMOOTH_BLOCKS} and "
+                              f"{MIN_POINTS})")
+        return
+    if curve is None:
+        return
+    if curve.residual > MAX_RESIDUAL:
+        entry.unreliable[letter] = curve
+        entry.problems.append(
+            f"ISO {iso:g} {letter}: the fit's residual is {curve.residual:.3g} (over "
+            f"{MAX_RESIDUAL}); the smooth blocks are not dominated by sensor noise "
+            f"(texture, render noise, processing): left out of the profile")
+        return
+    if not curve.S_rel_se <= MAX_S_REL_SE:
+        entry.unreliable[letter] = curve
+        entry.problems.append(
+            f"ISO {iso:g} {letter}: S is not pinned by these frames (standard error "
+            f"{100 * curve.S_rel_se:.0f} % over {100 * MAX_S_REL_SE:.0f} %, from "
+            f"{curve.blocks} smooth blocks): left out of the profile")
+        return
+    entry.curves[letter] = curve
+    entry.blocks[letter]["O_pinned"] = o_pinned(curve)
+    if not o_pinned(curve):
+        entry.problems.append(
+            f"ISO {iso:g} {letter}: O is not pinned by these frames (standard error "
+            f"{100 * curve.O_rel_se:.0f} % over {100 * MAX_O_REL_SE:.0f} %; O is at most "
+            f"{100 * curve.O_share:.0f} % of any point's variance: too little smooth area near "
+            f"black); S is kept, O is left out of the read-noise fit")
+
+
+def o_pinned(curve: NoiseCurve) -> bool:
+    """Whether the curve's ``O`` has a relative standard error within :data:`MAX_O_REL_SE`."""
+    return math.isfinite(curve.O_rel_se) and curve.O_rel_se <= MAX_O_REL_SE
+
+
 def iso_noise_curves(images: Iterable[RawImage], *, block: int = 8, min_blocks: int = 8,
                      quadratic: bool = True) -> tuple[dict[float, IsoCurves], list[str]]:
     """Per-ISO, per-channel noise curves of ``images``; returns them and the problems found.
 
     Files without an ISO are left out with a sentence naming them; so is a channel or an
     ISO without enough smooth area (:data:`MIN_SMOOTH_BLOCKS` smooth blocks and
-    :data:`MIN_POINTS` points). A curve whose residual exceeds :data:`MAX_RESIDUAL` goes
-    to ``unreliable``, reported, and not into the sensor fit.
+    :data:`MIN_POINTS` points) at ``block`` and at ``block // 2`` (for ``block >= 8``;
+    the size whose ``S`` has the smaller standard error is kept).
+    A curve whose residual exceeds :data:`MAX_RESIDUAL` or whose ``S`` has a relative
+    standard error over :data:`MAX_S_REL_SE` goes to ``unreliable``, reported, and not into
+    the sensor fit; one whose ``O`` is not pinned (:func:`o_pinned`) is reported and gives
+    ``S`` only.
     """
+    sizes = [block] + ([block // 2] if block >= 8 else [])
     problems: list[str] = []
-    groups: dict[float, list[tuple[RawImage, dict[int, BlockStats]]]] = defaultdict(list)
+    groups: dict[float, list[tuple[RawImage, dict[int, dict[int, BlockStats]]]]] = defaultdict(list)
     for image in images:
         iso = iso_key(image.camera.get("iso"))
         if iso is None:
             problems.append(f"{image.path}: no ISO in its metadata; left out")
             continue
-        stats = image_block_stats(image, block)
-        if not any(s.smooth().any() for s in stats.values()):
-            problems.append(no_smooth_blocks_problem(image, stats))
+        stats = {b: image_block_stats(image, b) for b in sizes}
+        if not any(s.smooth().any() for by_size in stats.values() for s in by_size.values()):
+            problems.append(no_smooth_blocks_problem(image, stats[block]))
             continue
         groups[iso].append((image, stats))
     out: dict[float, IsoCurves] = {}
     for iso in sorted(groups):
         members = groups[iso]
-        spans = [m[0].span for m in members]
         lo = min(-m[0].black_level / m[0].span for m in members)
-        entry = IsoCurves(iso=iso, files=[m[0].path for m in members], span=float(np.mean(spans)))
+        entry = IsoCurves(iso=iso, files=[m[0].path for m in members],
+                          span=float(np.mean([m[0].span for m in members])))
         for c, letter in enumerate(CHANNELS):
-            pooled = BlockStats.concatenate([m[1][c] for m in members])
-            smooth = int(pooled.smooth().sum())
-            points = binned_points(pooled, min_blocks=min_blocks)
-            entry.blocks[letter] = {"total": len(pooled.hh), "smooth": smooth,
-                                    "dropped": pooled.rejection_counts(),
-                                    "points": len(points)}
-            if smooth < MIN_SMOOTH_BLOCKS or len(points) < MIN_POINTS:
-                entry.problems.append(f"ISO {iso:g} {letter}: not enough smooth area ({smooth} "
-                                      f"smooth blocks, {len(points)} points; need "
-                                      f"{MIN_SMOOTH_BLOCKS} and {MIN_POINTS})")
-                continue
-            curve, outliers = fit_without_outliers(points, lo=lo, hi=1.0, step=1.0 / entry.span,
-                                                   files=len(members), quadratic=quadratic)
-            entry.blocks[letter]["dropped"]["outlier_points"] = int(outliers.blocks.sum())
-            entry.blocks[letter]["outlier_points"] = {"x": outliers.x.tolist(),
-                                                      "blocks": outliers.blocks.tolist()}
-            if curve is not None and curve.residual > MAX_RESIDUAL:
-                entry.unreliable[letter] = curve
-                entry.problems.append(
-                    f"ISO {iso:g} {letter}: the fit's residual is {curve.residual:.3g} (over "
-                    f"{MAX_RESIDUAL}); the smooth blocks are not dominated by sensor noise "
-                    f"(texture, render noise, processing): left out of the profile")
-            elif curve is not None:
-                entry.curves[letter] = curve
+            pooled = {b: BlockStats.concatenate([m[1][b][c] for m in members]) for b in sizes}
+            channel_curve(entry, letter, pooled, lo=lo, files=len(members),
+                          min_blocks=min_blocks, quadratic=quadratic)
         problems += entry.problems
         out[iso] = entry
     return out, problems
@@ -185,7 +240,7 @@ def fit_read_noise(curves: Mapping[float, IsoCurves], gain_base: float, iso_base
 
     rows = []
     for iso, c in curves.items():
-        if channel not in c.curves:
+        if channel not in c.curves or not o_pinned(c.curves[channel]):
             continue
         k = gain_base * iso / iso_base
         dark_dn2 = c.curves[channel].O * c.span ** 2 - QUANTISATION_VARIANCE_DN2
