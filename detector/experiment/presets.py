@@ -24,15 +24,25 @@ preset: 9 runs x (12 x 3.7 min + 0.5 min) = about 7.5 h of one core, 3.8 h with 
 ``detector experiment table1 ... --threads 1`` processes sharing the experiment.
 ``benchmarks/bench_model.py --only step-cost`` measures a step against the backbone's.
 
+``cpu-small``'s augmentation is copy-paste of masked objects (on half the images) and the
+phase-preserving flip. Of the levers measured alone on the benchmark (issue 21,
+``results/generalisation/``, raw seed 0, 1920 steps), copy-paste was the one that raised the
+unseen-scene numbers (mAP@0.5 0.319 -> 0.343, mAP@[.5:.95] 0.120 -> 0.151, the AR0132
+capture of the test scenes 0.291 -> 0.332) and cut the train/test gap (0.539 -> 0.431);
+large-scale jitter ends the memorising but underfits at this budget, and re-exposure moved
+the test number by less than the seed spread. Datasets without instance masks (format
+version 1, PASCAL RAW) train with the flip alone, and the run says so. Table I's committed
+results were made with the flip-only recipe (their ``experiment.yaml`` records it).
+
 ``cpu-small-levers`` is ``cpu-small`` with the levers of issue 21 on (copy-paste,
 re-exposure, large-scale jitter, flip: :mod:`detector.data.recipe`; weight averaging with
 decay 0.998: :mod:`detector.engine.ema`; not the channel gains of lever 6), at the
 levers' default options. It names the
 recipe to measure, not a measured result: the levers alone and together are compared with
-``cpu-small`` in ``results/generalisation/`` once they have been run.
+``cpu-small`` in ``results/generalisation/``.
 
->>> get_preset("cpu-small").recipe["backbone"]
-'resnet18'
+>>> get_preset("cpu-small").recipe["backbone"], get_preset("cpu-small").recipe["augment"]
+('resnet18', 'paste,flip')
 >>> sorted(PRESETS)
 ['cpu-small', 'cpu-small-levers', 'paper', 'smoke']
 >>> get_preset("cpu-small-levers").recipe["augment"]
@@ -98,10 +108,11 @@ PRESETS: dict[str, Preset] = {
                      "variance-stabilising sqrt, rgb its sRGB rendition resized to the same "
                      "100 x 150; anchors fitted to the training "
                      "boxes; 64 RoIs per image, 256-wide box head, 600/300 proposals; batch 4, "
-                     f"lr 0.02, 300 warm-up steps, cosine decay, {CPU_SMALL_EPOCHS} epochs"),
+                     f"lr 0.02, 300 warm-up steps, cosine decay, {CPU_SMALL_EPOCHS} epochs; "
+                     "copy-paste of masked objects (half the images) and flip"),
         recipe={
             "epochs": CPU_SMALL_EPOCHS, "batch": 4, "lr": 0.02, "schedule": "cosine",
-            "warmup_iters": 300, "backbone": "resnet18", "augment": "flip",
+            "warmup_iters": 300, "backbone": "resnet18", "augment": "paste,flip",
             "grad_clip": 10.0,
             "model_options": {"box_batch_size_per_image": 64, "box_head_width": 256,
                               "fpn_channels": 128, "input_transform": "sqrt",
