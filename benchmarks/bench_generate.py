@@ -21,12 +21,23 @@ that do them (wall and process CPU seconds, exclusive of nested stages):
 
 Compare (``--compare A,B,...``): each named setting (:data:`SETTINGS`) generates the same
 scenes in a process of its own, alternated ABAB... ``--repeats`` times, so that load on a
-shared machine hits every setting alike; prints CPU seconds per scene, the ratios to the
+shared machine hits every setting alike (``--side-by-side``: all settings of a repeat run
+at the same time, under the same load); prints CPU seconds per scene, the ratios to the
 first setting, and the median noise floors (raw and denoised, as ``bench_render.py``
-measures them).
+measures them; with ``--floors`` the two denoiser passes that measure the denoised floor
+are left out of each setting's CPU seconds, except in a setting that pays for them itself,
+``today``). A setting's first scene of a sample count compiles kernels (the count is
+baked into them); the warm-up scene covers only its own counts, so compare settings whose
+kernels are in Dr.Jit's disk cache (run each once before) or use two repeats.
+
+Call cost (``--call-cost``): the fixed CPU cost of one ``mi.render`` call of the colour
+pass, from calls of 1 and 16 samples per pixel on a one-sub-frame scene.
 
     .venv/bin/python benchmarks/bench_generate.py [--scenes 4]
     .venv/bin/python benchmarks/bench_generate.py --compare today,fast --scenes 4 --repeats 2
+    .venv/bin/python benchmarks/bench_generate.py --call-cost --repeats 3 --jit-threads 1
+    .venv/bin/python benchmarks/bench_generate.py --compare new,mj-16 --side-by-side \
+        --repeats 1 --floors --jit-threads 1
 """
 
 from __future__ import annotations
@@ -48,7 +59,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 #: Named settings for ``--compare``: overrides of the scene config's ``render`` section
-#: (``render``) and of the job (``job``). ``today`` is the benchmark as committed before
+#: (``render``), of the job (``job``) and renderer arguments that are no config keys
+#: (``renderer``: Mitsuba's sampler). ``today`` is the benchmark as committed before
 #: issue 24.
 SETTINGS: dict[str, dict] = {
     "today": {"render": {"russian_roulette_depth": 5, "measure_denoised_noise": True},
@@ -57,6 +69,15 @@ SETTINGS: dict[str, dict] = {
     "new": {"render": {}},  # the committed defaults
     # --workers before issue 24: every scene in a worker process made its own renderer
     "per-scene-renderer": {"render": {}, "renderer_per_scene": True},
+    # candidates: fewer samples (with a stratified sampler), shorter paths
+    "indep-16": {"render": {}, "job": {"spp": 16}},
+    "indep-16-depth-4": {"render": {"max_depth": 4}, "job": {"spp": 16}},
+    "indep-16-depth-3": {"render": {"max_depth": 3}, "job": {"spp": 16}},
+    "mj-16": {"render": {}, "renderer": {"sampler": "multijitter"}, "job": {"spp": 16}},
+    "depth-3": {"render": {"max_depth": 3}},
+    "depth-4": {"render": {"max_depth": 4}},
+    "mj-16-depth-3": {"render": {"max_depth": 3}, "renderer": {"sampler": "multijitter"},
+                      "job": {"spp": 16}},
 }
 
 
@@ -201,6 +222,7 @@ def run_scenes(job, renderer, indices, out: Path, clock: StageClock | None = Non
 
     rows = []
     for i in indices:
+        floor0 = getattr(renderer, "floor_cpu_s", 0.0)
         c0, t0 = time.process_time(), time.perf_counter()
         ctx = clock.stage("other (generate loop, exposure, meta)") if clock else contextlib.nullcontext()
         with ctx:
@@ -208,7 +230,9 @@ def run_scenes(job, renderer, indices, out: Path, clock: StageClock | None = Non
                                        captures=tuple(range(job.captures_per_scene))), renderer)
         meta = json.loads((out / "meta" / f"{res['ids'][0]}.json").read_text())
         nf = meta["render"]["stats"].get("noise_floor") or {}
-        rows.append({"index": i, "cpu_s": time.process_time() - c0, "wall_s": time.perf_counter() - t0,
+        floor_cpu = getattr(renderer, "floor_cpu_s", 0.0) - floor0
+        rows.append({"index": i, "cpu_s": time.process_time() - c0 - floor_cpu,
+                     "floor_cpu_s": floor_cpu, "wall_s": time.perf_counter() - t0,
                      "images": len(res["ids"]), "calls": meta["render"]["stats"].get("mitsuba_render_calls"),
                      "subframes": meta["render"]["stats"].get("subframes"),
                      "raw_floor": (nf.get("raw") or {}).get("median_rel_error"),
@@ -217,17 +241,91 @@ def run_scenes(job, renderer, indices, out: Path, clock: StageClock | None = Non
 
 
 def attach_denoised_floor(renderer) -> None:
-    """Keep the last render's denoised noise floor (not written to meta files)."""
+    """Keep the last render's denoised noise floor (not written to meta files), and in
+    ``renderer.floor_cpu_s`` the CPU seconds of the two denoiser passes that measure it
+    (the second and third ``pyoidn.denoise`` call of a render), so that a setting's time
+    can leave them out."""
+    import pyoidn
+
     renderer.last_denoised_floor = None
+    renderer.floor_cpu_s = 0.0
     original = renderer.render
+    original_oidn = pyoidn.denoise
+    calls = [0]
+
+    def oidn(*args, **kwargs):
+        calls[0] += 1
+        c0 = time.process_time()
+        try:
+            return original_oidn(*args, **kwargs)
+        finally:
+            if calls[0] > 1:
+                renderer.floor_cpu_s += time.process_time() - c0
 
     def render(*args, **kwargs):
+        calls[0] = 0
         res = original(*args, **kwargs)
         renderer.last_denoised_floor = ((res.stats.get("noise_floor") or {}).get("denoised") or {}
                                         ).get("median_rel_error")
         return res
 
+    pyoidn.denoise = oidn
     renderer.render = render
+
+
+def call_cost(args) -> int:
+    """The fixed cost of one ``mi.render`` call: the colour pass of benchmark scene
+    ``--first + 1`` (300 x 200, denoising on) rendered at 2 and at 32 spp (two calls of 1
+    and of 16 spp each, one sub-frame scenes only), ``--repeats`` times, every call
+    timed; fixed cost = c(1) - (c(16) - c(1)) / 15 per call."""
+    import drjit as dr
+    import mitsuba as mi
+
+    from synth.dataset.item import renderer_for, sample_item_scene
+
+    if args.jit_threads:
+        dr.set_thread_count(args.jit_threads)
+    job = bench_job()
+    renderer = renderer_for(None, job.scene_config)
+    names = {id(renderer._integrator): "colour", id(renderer._aux_integrator): "guides",
+             id(renderer._id_integrator): "ids"}
+    calls: list[tuple[str, int, float, float]] = []
+    original = mi.render
+
+    def timed(*a, **kw):
+        c0, t0 = time.process_time(), time.perf_counter()
+        out = original(*a, **kw)
+        dr.eval(out)
+        dr.sync_thread()
+        calls.append((names.get(id(kw.get("integrator")), "other"), int(kw.get("spp", 0)),
+                      time.process_time() - c0, time.perf_counter() - t0))
+        return out
+
+    mi.render = timed
+    seed, scene = sample_item_scene(job, args.first + 1)
+    if renderer.plan(scene, job.width, job.height, 32)[0] != 1:
+        print(f"scene {args.first + 1} has motion-blur sub-frames; pick another --first")
+        return 2
+    for spp in (2, 32):  # warm-up: kernels of both counts
+        renderer.render(scene, width=job.width, height=job.height, spp=spp, seed=seed)
+    calls.clear()
+    for _ in range(args.repeats):
+        for spp in (2, 32):
+            renderer.render(scene, width=job.width, height=job.height, spp=spp, seed=seed)
+    per = defaultdict(list)
+    for name, spp, cpu, wall in calls:
+        per[(name, spp)].append((cpu, wall))
+    print(f"bench_generate --call-cost: benchmark scene {args.first + 1}, 300 x 200, "
+          f"{args.repeats} repeats, Dr.Jit threads {args.jit_threads or 'all'}, load average "
+          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+    for (name, spp), xs in sorted(per.items()):
+        print(f"  {name:<7} {spp:>3} spp per call: {np.mean([x[0] for x in xs]):.3f} CPU-s, "
+              f"{np.mean([x[1] for x in xs]):.3f} s wall ({len(xs)} calls)")
+    c1 = np.mean([x[0] for x in per[("colour", 1)]])
+    c16 = np.mean([x[0] for x in per[("colour", 16)]])
+    print(f"  colour pass: {(c16 - c1) / 15:.4f} CPU-s per sample per pixel, fixed cost "
+          f"{c1 - (c16 - c1) / 15:.3f} CPU-s per call")
+    return 0
 
 
 def profile(args) -> int:
@@ -311,7 +409,15 @@ def one_setting(args) -> int:
 
         dr.set_thread_count(args.jit_threads)
     job = bench_job(render, spec.get("job"))
-    renderer = renderer_for(None, job.scene_config)
+
+    def make_renderer():
+        if spec.get("renderer"):  # renderer arguments that are not config keys (sampler)
+            from synth.render.renderer import Renderer
+
+            return Renderer.from_config(job.scene_config, **spec["renderer"])
+        return renderer_for(None, job.scene_config)
+
+    renderer = make_renderer()
     attach_denoised_floor(renderer)
     out = Path(tempfile.mkdtemp(prefix=f"bench_generate_{args.setting}_"))
     run_scenes(job, renderer, [args.first], out)  # warm-up (kernels)
@@ -321,13 +427,18 @@ def one_setting(args) -> int:
         for i in scenes:
             del renderer
             c0, t0 = time.process_time(), time.perf_counter()
-            renderer = renderer_for(None, job.scene_config)
+            renderer = make_renderer()
             attach_denoised_floor(renderer)
             row = run_scenes(job, renderer, [i], out)["rows"][0]
-            row["cpu_s"], row["wall_s"] = time.process_time() - c0, time.perf_counter() - t0
+            row["cpu_s"] = time.process_time() - c0 - row["floor_cpu_s"]
+            row["wall_s"] = time.perf_counter() - t0
             res["rows"].append(row)
     else:
         res = run_scenes(job, renderer, scenes, out)
+    if spec.get("render", {}).get("measure_denoised_noise"):
+        for row in res["rows"]:  # this setting itself pays for the floor passes
+            row["cpu_s"] += row["floor_cpu_s"]
+            row["floor_cpu_s"] = 0.0
     res["load"] = os.getloadavg()[0]
     print(json.dumps(res))
     return 0
@@ -341,18 +452,27 @@ def compare(args) -> int:
         return 2
     results = defaultdict(list)
     for rep in range(args.repeats):
-        for name in (names if rep % 2 == 0 else names[::-1]):
-            cmd = [sys.executable, __file__, "--setting", name, "--scenes", str(args.scenes),
-                   "--first", str(args.first), "--jit-threads", str(args.jit_threads)]
-            if args.floors:
-                cmd.append("--floors")
-            proc = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=ROOT)
-            if proc.returncode != 0:
-                print(proc.stderr[-3000:], file=sys.stderr)
-                return 1
-            results[name].append(json.loads(proc.stdout.strip().splitlines()[-1]))
+        order = names if rep % 2 == 0 else names[::-1]
+        batches = [order] if args.side_by_side else [[name] for name in order]
+        for batch in batches:  # side by side: every setting of a repeat at once
+            procs = {}
+            for name in batch:
+                cmd = [sys.executable, __file__, "--setting", name, "--scenes",
+                       str(args.scenes), "--first", str(args.first), "--jit-threads",
+                       str(args.jit_threads)]
+                if args.floors:
+                    cmd.append("--floors")
+                procs[name] = subprocess.Popen(cmd, stdout=subprocess.PIPE,
+                                               stderr=subprocess.PIPE, text=True, cwd=ROOT)
+            for name, proc in procs.items():
+                out, err = proc.communicate()
+                if proc.returncode != 0:
+                    print(err[-3000:], file=sys.stderr)
+                    return 1
+                results[name].append(json.loads(out.strip().splitlines()[-1]))
     print(f"bench_generate --compare: scenes {args.first + 1}..{args.first + args.scenes} of the "
-          f"benchmark (after one warm-up scene), {args.repeats} alternating repeats, "
+          f"benchmark (after one warm-up scene), {args.repeats} "
+          f"{'side-by-side' if args.side_by_side else 'alternating'} repeats, "
           f"{os.cpu_count()} CPUs, Dr.Jit threads {args.jit_threads or 'all'}"
           f"{', denoised floors measured' if args.floors else ''}")
     base = None
@@ -370,7 +490,11 @@ def compare(args) -> int:
               f"{' '.join(f'{w:6.2f}' for w in wall)}  scenes/CPU-min {60 / mean_cpu:5.2f} "
               f"({base[0] / mean_cpu:4.2f}x)  floor raw {raw:.4f} denoised {den_s}"
               + (f" ({np.median(den) / base[2]:.3f}x)" if den and base[2] else "")
-              + f"  calls {[r['calls'] for r in rows]}  loads {[round(r['load'], 1) for r in runs]}")
+              + f"  calls {[r['calls'] for r in rows]}  loads {[round(r['load'], 1) for r in runs]}"
+              + (f"  (floor passes {np.mean([r['floor_cpu_s'] for r in rows]):.2f} CPU-s/scene "
+                 "left out)" if args.floors else "")
+              + f"\n  {'':<14} per scene: CPU s {[round(r['cpu_s'], 2) for r in rows]}, raw "
+              f"floor {[r['raw_floor'] for r in rows]}, denoised {[r['denoised_floor'] for r in rows]}")
     return 0
 
 
@@ -383,7 +507,13 @@ def main() -> int:
     ap.add_argument("--setting", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--floors", action="store_true",
                     help="--compare: measure the denoised noise floor in every setting (two "
-                         "more denoiser passes per scene, in every setting's time)")
+                         "more denoiser passes per scene; their CPU seconds are left out of "
+                         "the setting's CPU seconds, printed apart)")
+    ap.add_argument("--call-cost", action="store_true",
+                    help="the fixed cost of one mi.render call (colour pass, 1 vs 16 spp)")
+    ap.add_argument("--side-by-side", action="store_true",
+                    help="--compare: run every setting's process of a repeat at the same time "
+                         "(the same load for each, on a shared machine)")
     ap.add_argument("--jit-threads", type=int, default=0,
                     help="Dr.Jit threads per process (0: all cores); 1 keeps CPU seconds "
                          "honest on a loaded machine (no thread waits for another)")
@@ -392,6 +522,8 @@ def main() -> int:
         return one_setting(args)
     if args.compare:
         return compare(args)
+    if args.call_cost:
+        return call_cost(args)
     return profile(args)
 
 

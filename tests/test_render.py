@@ -296,3 +296,11 @@ def test_render_rejects_impossible_settings(renderer):
         renderer.render(scene, width=32, height=32, spp=0, seed=0)
     with pytest.raises(InputError, match="width = True is not allowed"):
         renderer.render(scene, width=True, height=32, spp=1, seed=0)
+
+
+def test_unknown_sampler_is_rejected_before_mitsuba_loads():
+    from synth.errors import InputError
+
+    with pytest.raises(InputError, match=r"sampler = 'sobol' is not allowed; allowed: one of "
+                                         r"independent, multijitter"):
+        Renderer(sampler="sobol")

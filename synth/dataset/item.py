@@ -64,7 +64,8 @@ STREAM_SCENE, STREAM_EXPOSURE, STREAM_RENDER, STREAM_SENSOR = 0, 1, 2, 3
 DETERMINISTIC_STATS = ("variant", "mitsuba_version", "spp", "width", "height", "seed",
                        "radiance_unit", "subframes", "blur_px", "mitsuba_render_calls",
                        "denoised", "denoiser", "noise_floor", "nonfinite_pixels",
-                       "labels_convention", "significant_bits", "rr_depth", "max_depth")
+                       "labels_convention", "significant_bits", "rr_depth", "max_depth",
+                       "sampler", "llvm_target")
 
 
 def item_id(index: int) -> str:

@@ -82,6 +82,9 @@ from .sampling import denoise, mean_of_parts, plan_subframes, raw_noise
 MAX_SIDE_PX = 8192
 MAX_SPP = 1 << 16
 AUX_SPP = 8  # samples per pixel of the albedo / normal pass (denoiser guides)
+#: Mitsuba samplers the thin-lens sensor (colour and guide passes) can take (``sampler=``;
+#: only ``independent`` keeps every rule: docs/rendering.md, "Samplers, path depth").
+SAMPLERS = ("independent", "multijitter", "stratified", "orthogonal", "ldsampler")
 EMITTER_SLOTS = 8  # at first; grown when a scene needs more
 
 
@@ -152,8 +155,14 @@ class Renderer(RenderBackend):
     def __init__(self, variant_choice=None, *, max_depth: int = 5, denoise: bool = True,
                  measure_denoised_noise: bool = True, max_subframes: int = 16,
                  subframe_blur_px: float = 1.0, labels: Mapping | None = None,
-                 keep_aovs: bool = False, rr_depth: int = 5):
+                 keep_aovs: bool = False, rr_depth: int = 5, sampler: str = "independent"):
+        from .llvm_target import apply_env_target
         from .variant import load_mitsuba
+
+        if sampler not in SAMPLERS:
+            raise InputError(f"sampler = {sampler!r} is not allowed; allowed: one of "
+                             f"{', '.join(SAMPLERS)}")
+        self.sampler = sampler
 
         self.max_depth = _check_int("render.max_depth", max_depth, 1, 64)
         self.rr_depth = _check_int("render.rr_depth", rr_depth, 1, 64)
@@ -178,6 +187,8 @@ class Renderer(RenderBackend):
 
         self.dr = dr
         self.variant = self.choice.variant
+        # Opt-in: compile kernels for a fixed LLVM target (RAWSIGHT_LLVM_TARGET).
+        self.llvm_target = apply_env_target(dr) if self.variant.startswith("llvm") else None
         self.render_calls = 0
         self._bsdfs: dict[str, object] = {}
         # One template only: Dr.Jit traces every live instance of a plugin class, so a
@@ -292,7 +303,7 @@ class Renderer(RenderBackend):
         else:
             d["aperture_radius"] = 0.001
             d["focus_distance"] = 10.0
-            d["sampler"] = {"type": "independent"}
+            d["sampler"] = {"type": self.sampler}
         return d
 
     def _make_template(self, spot_slots: int, emitter_slots: int) -> _Template:
@@ -536,6 +547,9 @@ class Renderer(RenderBackend):
             "radiance_unit": RADIANCE_UNIT,
             "max_depth": self.max_depth,
             "rr_depth": self.rr_depth,
+            # recorded only where not the default, so that older items' meta stays the same
+            **({} if self.sampler == "independent" else {"sampler": self.sampler}),
+            **({"llvm_target": self.llvm_target} if self.llvm_target else {}),
             "subframes": k,
             "blur_px": round(blur, 3),
             "mitsuba_render_calls": passes["calls"],
