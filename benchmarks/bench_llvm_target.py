@@ -79,14 +79,22 @@ def main() -> int:
                "--height", str(args.height), "--spp", str(args.spp)]
         procs.append(subprocess.Popen(cmd, env=env, cwd=ROOT, stdout=subprocess.PIPE,
                                       stderr=subprocess.PIPE, text=True))
-    results = []
+    results, failed = [], []
     for target, proc in zip(targets, procs, strict=True):
         out, err = proc.communicate()
-        if proc.returncode != 0:
-            print(f"target {target or 'default'} failed:\n{err[-3000:]}", file=sys.stderr)
-            return 1
+        if proc.returncode != 0:  # e.g. a target whose kernels LLVM cannot compile
+            failed.append((target, err.strip().splitlines()[-1:] or ["?"]))
+            results.append(None)
+            continue
         results.append(json.loads(out.strip().splitlines()[-1]))
-    arrays = [np.load(tmp / f"t{k}.npz") for k in range(len(targets))]
+    if results[0] is None:
+        print(f"the default target failed: {failed[0][1]}", file=sys.stderr)
+        return 1
+    for target, last in failed:
+        print(f"  {target}: failed ({last[0][:300]})")
+    kept = [k for k, r in enumerate(results) if r is not None]
+    targets, results = [targets[k] for k in kept], [results[k] for k in kept]
+    arrays = [np.load(tmp / f"t{k}.npz") for k in kept]
     print(f"bench_llvm_target: benchmark scene {args.scene}, {args.width} x {args.height}, "
           f"{args.spp} spp, no denoising, cold kernel cache per process; load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")

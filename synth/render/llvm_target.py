@@ -8,7 +8,9 @@ symbols that Dr.Jit 1.5's Python API does not expose; they are reached here thro
 (``RAWSIGHT_LLVM_TARGET=x86-64-v3:8``: LLVM CPU name, vector width), read when a
 :class:`synth.render.renderer.Renderer` is made; it must act before any kernel is
 compiled, and it changes the kernels' code, so it is process-wide (worker processes
-inherit the variable). What it does and does not change is measured in
+inherit the variable). The CPU must be one the host can run: LLVM takes any name it
+knows (``x86-64-v4`` on an AVX2-only host compiles AVX-512 code that stops the process
+with an illegal instruction). What it does and does not change is measured in
 docs/rendering.md ("Across machines").
 """
 

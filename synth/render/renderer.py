@@ -83,7 +83,7 @@ MAX_SIDE_PX = 8192
 MAX_SPP = 1 << 16
 AUX_SPP = 8  # samples per pixel of the albedo / normal pass (denoiser guides)
 #: Mitsuba samplers the thin-lens sensor (colour and guide passes) can take (``sampler=``;
-#: only ``independent`` keeps every rule: docs/rendering.md, "Samplers, path depth").
+#: only ``independent`` keeps every rule: docs/rendering.md, "The next cuts measured").
 SAMPLERS = ("independent", "multijitter", "stratified", "orthogonal", "ldsampler")
 EMITTER_SLOTS = 8  # at first; grown when a scene needs more
 
