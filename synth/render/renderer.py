@@ -85,6 +85,9 @@ from .texturing import LibraryTextures, describe
 MAX_SIDE_PX = 8192
 MAX_SPP = 1 << 16
 AUX_SPP = 8  # samples per pixel of the albedo / normal pass (denoiser guides)
+#: Mitsuba samplers the thin-lens sensor (colour and guide passes) can take (``sampler=``;
+#: only ``independent`` keeps every rule: docs/rendering.md, "The next cuts measured").
+SAMPLERS = ("independent", "multijitter", "stratified", "orthogonal", "ldsampler")
 EMITTER_SLOTS = 8  # at first; grown when a scene needs more
 
 
@@ -124,8 +127,14 @@ class Renderer(MitsubaTemplates, RenderBackend):
     def __init__(self, variant_choice=None, *, max_depth: int = 5, denoise: bool = True,
                  measure_denoised_noise: bool = True, max_subframes: int = 16,
                  subframe_blur_px: float = 1.0, labels: Mapping | None = None,
-                 keep_aovs: bool = False, rr_depth: int = 5):
+                 keep_aovs: bool = False, rr_depth: int = 5, sampler: str = "independent"):
+        from .llvm_target import apply_env_target
         from .variant import load_mitsuba
+
+        if sampler not in SAMPLERS:
+            raise InputError(f"sampler = {sampler!r} is not allowed; allowed: one of "
+                             f"{', '.join(SAMPLERS)}")
+        self.sampler = sampler
 
         self.max_depth = _check_int("render.max_depth", max_depth, 1, 64)
         self.rr_depth = _check_int("render.rr_depth", rr_depth, 1, 64)
@@ -150,6 +159,8 @@ class Renderer(MitsubaTemplates, RenderBackend):
 
         self.dr = dr
         self.variant = self.choice.variant
+        # Opt-in: compile kernels for a fixed LLVM target (RAWSIGHT_LLVM_TARGET).
+        self.llvm_target = apply_env_target(dr) if self.variant.startswith("llvm") else None
         self.render_calls = 0
         self._bsdfs: dict[tuple, object] = {}
         self._library_textures = LibraryTextures()
@@ -407,6 +418,9 @@ class Renderer(MitsubaTemplates, RenderBackend):
             "radiance_unit": RADIANCE_UNIT,
             "max_depth": self.max_depth,
             "rr_depth": self.rr_depth,
+            # recorded only where not the default, so that older items' meta stays the same
+            **({} if self.sampler == "independent" else {"sampler": self.sampler}),
+            **({"llvm_target": self.llvm_target} if self.llvm_target else {}),
             "subframes": k,
             "blur_px": round(blur, 3),
             "mitsuba_render_calls": passes["calls"],

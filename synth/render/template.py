@@ -161,7 +161,7 @@ class MitsubaTemplates:
         else:
             d["aperture_radius"] = 0.001
             d["focus_distance"] = 10.0
-            d["sampler"] = {"type": "independent"}
+            d["sampler"] = {"type": self.sampler}
         return d
 
     def _make_template(self, spot_slots: int, emitter_slots: int,
