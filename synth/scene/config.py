@@ -30,8 +30,10 @@ DEFAULT_CONFIG_PATH = Path(__file__).resolve().parents[2] / "scenes" / "street.y
 OWN_SECTIONS = ("objects", "street", "lighting", "camera", "labels", "render")
 #: Own sections that are validated only when present: a config without ``assets`` (every
 #: config written before the asset library, e.g. ``datasets/bench.yaml``) stays procedural
-#: and its validated form has no ``assets`` key, so its datasets keep their bytes.
-OPTIONAL_SECTIONS = ("assets",)
+#: and its validated form has no ``assets`` key, so its datasets keep their bytes; likewise
+#: without ``context`` (street furniture and intersections, :mod:`synth.scene.context`) a
+#: scene draws nothing more than it drew before.
+OPTIONAL_SECTIONS = ("assets", "context")
 #: Object slots a library model can fill (``assets.library_share``): the target classes
 #: (pedestrians and parked bicycles; riders and ridden bicycles stay procedural), sidewalk
 #: props (in place of a procedural box) and vegetation (in place of a tree or bush).
@@ -186,6 +188,21 @@ SCHEMA: dict[str, Any] = {
             ("car", 0.7), ("person", 0.6), ("bicycle", 0.5), ("prop", 0.6),
             ("vegetation", 0.5))},
         "vehicles": _ir([0, 2], 0, 10),
+    },
+    "context": {
+        "intersection_probability": _p(0.5),
+        "cross_street_width_m": _r([6.0, 10.0], 3.0, 30.0),
+        "cross_street_distance_m": _r([12.0, 60.0], 5.0, 1000.0),
+        "traffic_lights": _Spec("bool", True),
+        "sign_poles": _ir([1, 3], 0, 20),
+        "bollard_rows": _ir([0, 2], 0, 10),
+        "fences": _ir([0, 2], 0, 10),
+        "bike_racks": _ir([0, 2], 0, 10),
+        "bicycles_per_rack": _ir([1, 4], 0, 8),
+        "parked_rows": _ir([1, 2], 0, 6),
+        "parked_row_cars": _ir([3, 6], 1, 20),
+        "street_trees_probability": _p(0.6),
+        "street_tree_spacing_m": _r([7.0, 12.0], 3.0, 100.0),
     },
     "render": {
         "max_depth": _i(5, 1, 64),

@@ -184,6 +184,10 @@ class Street:
     center_line: str = "dashed_white"  # dashed_white | double_yellow | solid_white | none
     crosswalk_z_m: float | None = None
     materials: dict = field(default_factory=dict)
+    #: Street context (:mod:`synth.scene.context`): the cross street, crosswalks and
+    #: parking bays as plain data; empty for a straight street without them (and then
+    #: left out of :meth:`Scene.to_dict`, so scenes without context keep their bytes).
+    layout: dict = field(default_factory=dict)
 
     @property
     def road_width_m(self) -> float:
@@ -335,8 +339,13 @@ class Scene:
         return tuple(o for o in self.objects if o.cls is not None)
 
     def to_dict(self) -> dict:
-        """JSON-able dict (lists for tuples); :meth:`from_dict` inverts it exactly."""
-        return _jsonable(dataclasses.asdict(self))
+        """JSON-able dict (lists for tuples); :meth:`from_dict` inverts it exactly.
+        A street without a layout has no ``layout`` key (scenes without street context
+        serialise as they did before it)."""
+        d = _jsonable(dataclasses.asdict(self))
+        if not d["street"]["layout"]:
+            del d["street"]["layout"]
+        return d
 
     @classmethod
     def from_dict(cls, d: Mapping) -> Scene:
@@ -417,6 +426,7 @@ def _scene_from_dict(d: Mapping) -> Scene:
         center_line=s["center_line"],
         crosswalk_z_m=None if s.get("crosswalk_z_m") is None else float(s["crosswalk_z_m"]),
         materials={k: _material_from(m) for k, m in s.get("materials", {}).items()},
+        layout=_jsonable(s.get("layout", {})),
     )
     lt = d["lighting"]
     spots = tuple(SpotLight(

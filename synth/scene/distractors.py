@@ -10,6 +10,7 @@ from collections.abc import Mapping
 
 from ..units import radiance_from_luminance
 from .builder import SceneBuilder
+from .context import crosses_cross_street, in_cross_street
 from .data import Material, Pose, SceneObject
 from .mix import LibraryModel, footprint_half_m, prop_yaw_deg
 from .objects import count_in, hsv_color, jitter_color, srgb_to_linear, uniform_in
@@ -38,7 +39,8 @@ def add_street_lamps(build: SceneBuilder, lighting_cfg: Mapping, lamps_on: bool
             if z > build.z_max_m or abs(z - build.camera_position[2]) > LAMP_RANGE_M:
                 continue
             x = side * (build.half_road_m + 0.45)
-            if not build.placer.reserve(x, z, 0.3, 0.3, 0.0):
+            if in_cross_street(build.street, z, 1.0) or not build.placer.reserve(x, z, 0.3, 0.3,
+                                                                                 0.0):
                 continue
             lens = Material("lamp", (0.8, 0.8, 0.75), lamp_emission) if lamps_on \
                 else Material("plastic", (0.7, 0.7, 0.68))
@@ -180,6 +182,9 @@ def add_buildings(build: SceneBuilder, street_cfg: Mapping, per_side: list, nigh
                                rng.uniform(0.35, 0.85)) if rng.uniform() < 0.7 \
                 else jitter_color(rng, srgb_to_linear((0.55, 0.55, 0.55)), 0.2)
             lit = bool(night)
+            if crosses_cross_street(build.street, centre_z_m - width_m / 2,
+                                    centre_z_m + width_m / 2):
+                continue
             build.objects.append(SceneObject(
                 build.new_id(), None, "building",
                 Pose((x, build.curb_m, centre_z_m), 90.0 if side < 0 else -90.0),

@@ -65,6 +65,10 @@ class Placer:
         self.margin = margin
         self.max_fraction = max_fraction
         self.forward = camera.frame()[0]
+        #: Optional ``surface(x, z, y) -> y or None``: the ground height at a candidate
+        #: given the height its object asked for, None where it may not stand (a street
+        #: layout's cross street under a sidewalk object; :mod:`synth.scene.context`).
+        self.surface: Callable[[float, float, float], float | None] | None = None
         self.taken: list[Footprint] = []
         camera_position = np.asarray(camera.position_m)
         # room for the camera
@@ -88,6 +92,10 @@ class Placer:
             if not distance_m[0] <= distance <= distance_m[1]:
                 continue
             y = ground_y(x)
+            if self.surface is not None:
+                y = self.surface(x, z, y)
+                if y is None:
+                    continue
             centre = np.array([x, y + 0.5 * height_m, z])
             if not self.camera.in_view(centre, self.margin):
                 continue

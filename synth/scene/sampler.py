@@ -3,7 +3,10 @@
 :func:`sample_scene` draws every random choice from ONE ``numpy.random.Generator`` that
 the caller passes in, in a fixed order: the street, the sun and sky, the camera, then the
 objects (cars, bicycles with their riders, pedestrians, street lamps, sidewalk
-distractors, buildings) and last the focus distance. Same config + same seed gives the
+distractors, buildings) and last the focus distance. A config with a ``context`` section
+(:mod:`synth.scene.context`) draws the street's layout after the camera and places the
+street furniture, parked rows and bike racks before the cars; without it nothing of that
+is drawn. Same config + same seed gives the
 same scene (and, through the renderer, the same bytes). Changing the order of any draw
 changes the scenes of every dataset ``synth generate`` makes.
 
@@ -18,6 +21,7 @@ True
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 
@@ -28,6 +32,7 @@ from ..units import radiance_from_luminance
 from . import sky as skymod
 from .builder import SceneBuilder, velocity_m_s
 from .config import library_requested
+from .context import add_context, crossing_sampler, sample_layout, surface_y
 from .data import CameraSpec, Lighting, Material, Pose, Scene, SceneObject, SpotLight, Street
 from .distractors import add_buildings, add_sidewalk_distractors, add_street_lamps
 from .mix import ModelSource, model_params
@@ -309,8 +314,14 @@ def _add_bicycles(build: SceneBuilder, bicycle_cfg: Mapping, person_cfg: Mapping
                                              person_materials(rng), rides=bicycle_id))
 
 
+def road_y(x: float) -> float:
+    """The road's height (0) at any ``x`` (crosswalks, also those over the cross street)."""
+    return 0.0
+
+
 def _add_pedestrians(build: SceneBuilder, person_cfg: Mapping) -> None:
-    """People on the sidewalks (mostly walking along the street) or crossing the road."""
+    """People on the sidewalks (mostly walking along the street) or crossing the road
+    (with street context: on a crosswalk, or on a sidewalk when there is none)."""
     rng = build.rng
     for _ in range(count_in(rng, person_cfg["count"])):
         model = build.pick_model("person")  # library persons stand, at their own height
@@ -319,7 +330,10 @@ def _add_pedestrians(build: SceneBuilder, person_cfg: Mapping) -> None:
         crossing = rng.uniform() < person_cfg["crossing_fraction"]
         params = sample_person_shape(rng, height_m, "walking" if walking else "standing") \
             if model is None else None
-        if crossing:
+        on_crosswalk = crossing_sampler(build) if crossing and build.street.layout else None
+        if on_crosswalk is not None:  # street context: crossings on the crosswalks only
+            sample_xz, sample_yaw = on_crosswalk
+        elif crossing and not build.street.layout:
             def sample_xz():
                 return (float(rng.uniform(-build.half_road_m + 0.5, build.half_road_m - 0.5)),
                         build.random_z())
@@ -336,7 +350,8 @@ def _add_pedestrians(build: SceneBuilder, person_cfg: Mapping) -> None:
                     return float(rng.choice([0.0, 180.0])) + float(rng.normal(0.0, 10.0))
                 return float(rng.uniform(-180.0, 180.0))
         half_m = 0.35 if model is None else max(0.3, model.width_m / 2, model.length_m / 2)
-        spot = build.placer.place(sample_xz, half_m, half_m, sample_yaw, height_m, build.ground_y,
+        ground_y = build.ground_y if on_crosswalk is None else road_y  # crosswalks: road
+        spot = build.placer.place(sample_xz, half_m, half_m, sample_yaw, height_m, ground_y,
                                   person_cfg["distance_m"])
         if spot is None:
             continue
@@ -407,8 +422,13 @@ def sample_scene(config: Mapping, rng: np.random.Generator, *, seed: int | None 
     street = _sample_street(rng, street_cfg)
     sun_and_sky = _sample_sun_and_sky(rng, lighting_cfg)
     camera = _sample_camera(rng, camera_cfg, street)
+    context_cfg = config.get("context")  # street context: only when the section is there
+    if context_cfg is not None:
+        street = sample_layout(rng, context_cfg, street, camera)
     placer = Placer(camera, int(objects_cfg["placement_tries"]),
                     float(objects_cfg["in_view_margin"]), float(objects_cfg["max_frame_fraction"]))
+    if context_cfg is not None:
+        placer.surface = functools.partial(surface_y, street)
     build = SceneBuilder(rng, street, camera, placer, library if wants_library else None,
                           dict(config["assets"]["library_share"]) if wants_library else {})
     lamps_on = _lamps_on(sun_and_sky, lighting_cfg)
@@ -424,6 +444,8 @@ def sample_scene(config: Mapping, rng: np.random.Generator, *, seed: int | None 
     window_emission = tuple(float(v) for v in radiance_from_luminance(
         float(rng.uniform(5.0, 40.0)), (1.0, 0.85, 0.6)))
 
+    if context_cfg is not None:
+        add_context(build, context_cfg, objects_cfg["car"])
     _add_cars(build, objects_cfg["car"], lighting_cfg, night, car_lights)
     if wants_library:
         _add_library_vehicles(build, count_in(rng, config["assets"]["vehicles"]),
