@@ -725,6 +725,14 @@ def build_library(p: Mapping) -> dict[str, Mesh]:
     return library_mesh(p)
 
 
+def build_furniture(p: Mapping) -> dict[str, Mesh]:
+    """Street furniture (``params["kind"]``: traffic light, sign pole, bollards, fence,
+    bike rack; :mod:`synth.render.furniture`)."""
+    from .furniture import furniture_mesh
+
+    return furniture_mesh(p)
+
+
 BUILDERS: dict[str, Callable[[Mapping], dict[str, Mesh]]] = {
     "car": build_car,
     "person": build_person,
@@ -735,6 +743,7 @@ BUILDERS: dict[str, Callable[[Mapping], dict[str, Mesh]]] = {
     "vegetation": build_vegetation,
     "building": build_building,
     "library": build_library,
+    "furniture": build_furniture,
 }
 
 
@@ -760,8 +769,14 @@ def object_mesh(obj, time_s: float = 0.0) -> dict[str, Mesh]:
 def street_mesh(street, z_near: float | None = None) -> dict[str, Mesh]:
     """World-space meshes of the road, markings, curbs, sidewalks and ground.
 
-    Part names are keys of ``street.materials``.
+    Part names are keys of ``street.materials``. A street with a layout (a cross street,
+    crosswalks, parking bays: :mod:`synth.scene.context`) is built of straight pieces of
+    this one by :func:`synth.render.street_layout.layout_street_mesh`.
     """
+    if street.layout:
+        from .street_layout import layout_street_mesh
+
+        return layout_street_mesh(street)
     mb = MeshBuilder()
     hw = street.road_width_m / 2
     z0 = street.z_start_m
