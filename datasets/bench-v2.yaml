@@ -44,3 +44,15 @@ exposure:
 assets:
   library_share: {car: 0.7, person: 0.6, bicycle: 0.5, prop: 0.6, vegetation: 0.5}
   vehicles: [0, 2]
+
+context:                         # street context (issue 22 part 3; docs/rendering.md)
+  intersection_probability: 0.5
+  traffic_lights: true
+  sign_poles: [1, 3]
+  bollard_rows: [0, 2]
+  fences: [0, 2]
+  bike_racks: [0, 2]
+  bicycles_per_rack: [1, 4]
+  parked_rows: [1, 2]
+  parked_row_cars: [3, 6]
+  street_trees_probability: 0.6
