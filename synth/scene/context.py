@@ -347,8 +347,8 @@ def _parking_side(build: SceneBuilder, rng: np.random.Generator) -> float | None
 def add_parked_rows(build: SceneBuilder, rows: int, cars_per_row: list,
                     car_cfg: Mapping) -> None:
     """Rows of parked cars in marked bays along the curb (labelled ``car``; their lights
-    off), from a few metres ahead of the camera; bays over a crosswalk or the cross
-    street stay empty and unmarked."""
+    off), from a few metres ahead of the camera; 15 % of the bays are empty (and kept
+    free of other cars); bays over a crosswalk or the cross street are left out."""
     rng, street = build.rng, build.street
     hw = build.half_road_m
     ahead = 1.0 if build.camera.frame()[0][2] >= 0 else -1.0
@@ -356,7 +356,7 @@ def add_parked_rows(build: SceneBuilder, rows: int, cars_per_row: list,
         side = _parking_side(build, rng)
         n_bays = count_in(rng, cars_per_row)
         bay_m = float(rng.uniform(5.8, 6.4))
-        start = build.camera_position[2] + ahead * float(rng.uniform(3.0, 35.0))
+        start = float(build.camera_position[2]) + ahead * float(rng.uniform(3.0, 35.0))
         boundaries = [start + ahead * k * bay_m for k in range(n_bays + 1)]
         occupied = [bool(rng.uniform() < 0.85) for _ in range(n_bays)]
         if side is None:
@@ -368,9 +368,14 @@ def add_parked_rows(build: SceneBuilder, rows: int, cars_per_row: list,
             za, zb = sorted(boundaries[k:k + 2])
             if _blocked(street, za - 1.0, zb + 1.0) or za < build.z_min_m or zb > build.z_max_m:
                 continue
-            kept.append((za, zb))
             if occupied[k]:
-                _parked_car(build, side, (za + zb) / 2, heading, car_cfg)
+                free = _parked_car(build, side, (za + zb) / 2, heading, car_cfg)
+            else:  # an empty bay stays empty (no car drives or parks across it)
+                free = build.placer.reserve(side * (hw - PARKING_BAY_WIDTH_M / 2),
+                                            (za + zb) / 2, (zb - za) / 2,
+                                            PARKING_BAY_WIDTH_M / 2 - 0.2, 0.0)
+            if free:  # a bay taken by something else (another row) is not marked
+                kept.append((za, zb))
         if kept:
             build.street.layout["parking_rows"].append(
                 {"side": side, "width_m": PARKING_BAY_WIDTH_M,
@@ -387,7 +392,9 @@ def _blocked(street: Street, z0: float, z1: float) -> bool:
 
 
 def _parked_car(build: SceneBuilder, side: float, z: float, heading_deg: float,
-                car_cfg: Mapping) -> None:
+                car_cfg: Mapping) -> bool:
+    """A car parked in the bay centred at ``z`` (True), or none where the bay is not
+    free (False)."""
     rng = build.rng
     model = build.pick_model("car")
     params = sample_car_shape(rng, choose_weighted(rng, car_cfg["styles"])) if model is None \
@@ -397,13 +404,14 @@ def _parked_car(build: SceneBuilder, side: float, z: float, heading_deg: float,
     z = z + float(rng.uniform(-0.25, 0.25))
     yaw = heading_deg + float(rng.normal(0.0, 1.0))
     if not build.placer.reserve(x, z, length_m / 2 + 0.2, width_m / 2 + 0.1, yaw):
-        return
+        return False
     if model is not None:
         build.objects.append(build.library_object(model, "car", (x, 0.0, z, yaw),
                                                   clearance_m=0.15, lights_on=False))
-        return
+        return True
     build.objects.append(SceneObject(build.new_id(), "car", "car", Pose((x, 0.0, z), yaw),
                                      (0.0, 0.0, 0.0), params, car_materials(rng, None)))
+    return True
 
 
 def add_street_trees(build: SceneBuilder, probability: float, spacing_m: list) -> None:
