@@ -112,3 +112,22 @@ render:
 #     prop: 0.6                 # a sidewalk box -> a bench, bin, hydrant, mailbox, railing, fence, planter, rock or cone
 #     vegetation: 0.5           # a tree or bush -> a library tree or hedge
 #   vehicles: [0, 2]            # library trucks, buses, motorbikes per scene (distractors, placed like cars)
+#
+# context: street furniture and layout (docs/rendering.md, "Street context"): off without
+# this section (so this file and datasets/bench.yaml draw none of it); on in
+# scenes/street-library.yaml and datasets/bench-v2.yaml. Keys and defaults:
+#
+# context:
+#   intersection_probability: 0.5       # a cross street ahead with four crosswalks
+#   cross_street_width_m: [6.0, 10.0]
+#   cross_street_distance_m: [12.0, 60.0]
+#   traffic_lights: true                # at the intersection's corners, the mid-block crosswalk
+#   sign_poles: [1, 3]
+#   bollard_rows: [0, 2]
+#   fences: [0, 2]
+#   bike_racks: [0, 2]
+#   bicycles_per_rack: [1, 4]           # labelled bicycles at the hoops
+#   parked_rows: [1, 2]                 # rows of marked bays at the curb
+#   parked_row_cars: [3, 6]             # bays per row (85 % hold a labelled car)
+#   street_trees_probability: 0.6       # per side
+#   street_tree_spacing_m: [7.0, 12.0]
