@@ -279,12 +279,14 @@ def library():
 
 
 def test_library_meshes_placed_by_the_context_have_exact_boxes(library, renderer):
-    """Library cars in parked rows and bicycles at racks, each alone and still: the mesh's
-    projected silhouette box equals the instance-pixel box and the label box (1 px)."""
+    """Library cars in parked rows and bicycles at racks, at their placed poses, each alone
+    and still, seen from the road 5 m away (from the scene's camera they are mostly small,
+    with sub-pixel parts): the mesh's projected silhouette box equals the instance-pixel
+    box and the label box (1 px)."""
     cfg = validate_config({"assets": {"library_share": {"car": 1.0, "bicycle": 1.0}},
                            "context": {"bike_racks": [2, 2], "parked_rows": [2, 2]}})
-    w, h, done = 64, 48, set()
-    for seed in range(8):
+    w, h, done = 96, 64, set()
+    for seed in range(12):
         scene = sample_scene(cfg, np.random.default_rng(seed), seed=seed, library=library)
         racks_x = {o.pose.position_m[0] for o in scene.objects if o.asset == "furniture"
                    and o.params["kind"] == "bike_rack"}
@@ -295,14 +297,18 @@ def test_library_meshes_placed_by_the_context_have_exact_boxes(library, renderer
                                             <= max(r["boundaries_z_m"]) for r in rows)
             if o.asset != "library" or o.cls in done or not (at_rack or in_row):
                 continue
-            alone = dataclasses.replace(scene, objects=(o,), lighting=dataclasses.replace(
-                scene.lighting, spots=()))
+            x, _, z = o.pose.position_m
+            target = (x, 0.5 * o.params["height_m"], z)  # seen from the road, 5 m away
+            camera = dataclasses.replace(scene.camera, position_m=(
+                x - np.sign(x) * 5.0, 1.3, z - 2.0), look_at_m=target, focus_distance_m=5.4)
+            alone = dataclasses.replace(scene, objects=(o,), camera=camera,
+                                        lighting=dataclasses.replace(scene.lighting, spots=()))
             v = np.concatenate([m[0] for m in assets.object_mesh(o).values()])
             uv, depth = alone.camera.project(v, w, h)
             box = [uv[:, 0].min(), uv[:, 1].min(), uv[:, 0].max(), uv[:, 1].max()]
             if (depth <= 0).any() or box[0] < 1 or box[1] < 1 or box[2] > w - 1 \
-                    or box[3] > h - 1 or (box[2] - box[0]) * (box[3] - box[1]) < 30:
-                continue  # truncated or tiny: not a clean comparison
+                    or box[3] > h - 1 or (box[2] - box[0]) * (box[3] - box[1]) < 150:
+                continue  # truncated or tiny (sub-pixel parts): not a clean comparison
             res = renderer.render(alone, width=w, height=h, spp=2, seed=seed)
             (label,) = res.labels
             ys, xs = np.nonzero(res.instances == o.id)

@@ -109,12 +109,13 @@ def crosses_cross_street(street: Street, z0: float, z1: float) -> bool:
 
 
 def surface_y(street: Street, x: float, z: float, asked_y: float,
-              margin_m: float = 0.5) -> float | None:
+              reach_m: float = 0.5) -> float | None:
     """The ground height for an object at ``(x, z)`` that asked for ``asked_y`` (the
     curb's: a sidewalk object; 0: a road object), or None where it may not stand: a
-    sidewalk object over the cross street's road (within ``margin_m``)."""
+    sidewalk object whose footprint (``reach_m`` from its centre, plus 0.2 m) meets the
+    cross street's road."""
     on_sidewalk_side = abs(x) > street.road_width_m / 2
-    if asked_y > 0.0 and on_sidewalk_side and in_cross_street(street, z, margin_m):
+    if asked_y > 0.0 and on_sidewalk_side and in_cross_street(street, z, reach_m + 0.2):
         return None
     return asked_y
 

@@ -65,10 +65,11 @@ class Placer:
         self.margin = margin
         self.max_fraction = max_fraction
         self.forward = camera.frame()[0]
-        #: Optional ``surface(x, z, y) -> y or None``: the ground height at a candidate
-        #: given the height its object asked for, None where it may not stand (a street
-        #: layout's cross street under a sidewalk object; :mod:`synth.scene.context`).
-        self.surface: Callable[[float, float, float], float | None] | None = None
+        #: Optional ``surface(x, z, y, reach_m) -> y or None``: the ground height at a
+        #: candidate given the height its object asked for and how far its footprint
+        #: reaches from its centre, None where it may not stand (a street layout's cross
+        #: street under a sidewalk object; :mod:`synth.scene.context`).
+        self.surface: Callable[[float, float, float, float], float | None] | None = None
         self.taken: list[Footprint] = []
         camera_position = np.asarray(camera.position_m)
         # room for the camera
@@ -93,7 +94,7 @@ class Placer:
                 continue
             y = ground_y(x)
             if self.surface is not None:
-                y = self.surface(x, z, y)
+                y = self.surface(x, z, y, max(half_len, half_wid))
                 if y is None:
                     continue
             centre = np.array([x, y + 0.5 * height_m, z])
