@@ -239,6 +239,14 @@ def test_rendered_labels_hold_only_targets_and_clutter_has_its_own_ids(scenes, r
         assert lab["visible_pixels"] == int((res.instances == lab["id"]).sum())
 
 
+def test_a_context_scene_renders_the_same_bytes_twice(scenes, renderer):
+    scene = next(s for s in scenes if s.street.layout.get("cross_street"))
+    a = renderer.render(scene, width=96, height=64, spp=2, seed=3)
+    b = renderer.render(Scene.from_dict(scene.to_dict()), width=96, height=64, spp=2, seed=3)
+    assert a.radiance.tobytes() == b.radiance.tobytes()
+    assert a.instances.tobytes() == b.instances.tobytes() and a.labels == b.labels
+
+
 def test_a_fence_occludes_the_person_behind_it(renderer):
     rng = np.random.default_rng(0)
     camera = CameraSpec(focal_length_mm=35.0, position_m=(0.0, 1.2, 0.0),
