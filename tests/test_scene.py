@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from synth.errors import InputError
-from synth.render import assets
+from synth.render import assets, street_layout
 from synth.render.labels import footprint, instance_boxes, rasterize_triangles, view_pose
 from synth.scene import (
     CLASSES,
@@ -326,7 +326,7 @@ def test_footprint_and_pose_of_a_box():
 
 def test_hand_built_scene_helpers():
     st = make_street()
-    parts = assets.street_mesh(st)
+    parts = street_layout.street_mesh(st)
     assert set(parts) <= set(st.materials)
     v, _ = parts["asphalt"]
     assert v[:, 0].max() == pytest.approx(st.road_width_m / 2)

@@ -16,7 +16,7 @@ import pytest
 
 from rawsight_format.jsonio import json_bytes
 from synth.errors import InputError
-from synth.render import assets
+from synth.render import assets, street_layout
 from synth.render.furniture import FURNITURE_BUILDERS, rack_hoop_z_m
 from synth.scene import (
     CameraSpec,
@@ -83,7 +83,7 @@ def test_same_seed_same_scene_and_street_mesh(scenes):
     cfg = validate_config(CONTEXT)
     again = sample_scene(cfg, np.random.default_rng(4), seed=4)
     assert json_bytes(again.to_dict()) == json_bytes(scenes[4].to_dict())
-    a, b = assets.street_mesh(again.street), assets.street_mesh(scenes[4].street)
+    a, b = street_layout.street_mesh(again.street), street_layout.street_mesh(scenes[4].street)
     assert sorted(a) == sorted(b)
     assert all(np.array_equal(a[k][0], b[k][0]) and np.array_equal(a[k][1], b[k][1]) for k in a)
     assert json_bytes(scenes[5].to_dict()) != json_bytes(scenes[4].to_dict())
@@ -188,7 +188,7 @@ def test_clutter_is_never_labelled_and_lights_stand_at_the_corners(scenes):
 def test_street_mesh_is_cut_by_the_cross_street(scenes):
     scene = next(s for s in scenes if s.street.layout.get("cross_street"))
     street, cross = scene.street, scene.street.layout["cross_street"]
-    parts = assets.street_mesh(street)
+    parts = street_layout.street_mesh(street)
     for name in ("sidewalk", "curb"):
         v = parts[name][0]
         across = np.abs(v[:, 0]) <= street.road_width_m / 2 + street.sidewalk_width_m + 1e-6

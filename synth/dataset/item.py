@@ -50,7 +50,7 @@ from ..sensor.exposure import (
 )
 from ..sensor.model import CameraSettings, RawFrame, SensorModel, SensorProfile, load_profile
 from ..sensor.photosites import Photosites, parse_photosites, resolve_photosites
-from .subset import SceneCamera
+from .scene_camera import SceneCamera
 from .writer import DatasetWriter
 
 __all__ = ["Capture", "Job", "build_job", "capture_item", "write_capture", "item_id",
@@ -117,7 +117,7 @@ class Job:
     #: part of :meth:`config` (the scene config's ``assets`` section says what was asked).
     library: SceneLibrary | None = None
     #: ``--scene-sensor``: scenes sampled for another sensor, captured by ``profile`` at
-    #: the same field of view (:class:`synth.dataset.subset.SceneCamera`); None: the
+    #: the same field of view (:class:`synth.dataset.scene_camera.SceneCamera`); None: the
     #: scenes are sampled for ``profile``'s own sensor.
     scene_camera: SceneCamera | None = None
 

@@ -10,7 +10,7 @@ another sensor profile (``datasets/README.md``, "Another sensor"):
   scenes of split ``NAME`` of the full dataset, computed by the one split rule
   (:func:`rawsight_format.manifest.split_ids`) without building it. The subset keeps the
   full dataset's splits (:func:`subset_splits`): a test scene stays a test scene.
-- ``--scene-sensor PROFILE`` (:class:`SceneCamera`): scenes are sampled for PROFILE's
+- ``--scene-sensor PROFILE`` (:class:`synth.dataset.scene_camera.SceneCamera`): scenes are sampled for PROFILE's
   sensor (the camera's sensor size is part of the scene config, and object placement
   looks through it), then the capturing camera (``--sensor``) takes them at the same
   field of view: its focal length is the sampled one times the ratio of the sensor widths
@@ -19,57 +19,22 @@ another sensor profile (``datasets/README.md``, "Another sensor"):
   ISO come from the exposure program run with the capturing profile, so depth of field,
   motion blur and noise are the capturing camera's.
 
->>> cam = SceneCamera("nikon-d3200", 23.16, 15.44, 4.8, 3.2)
->>> round(cam.focal_length_scale * 18.0, 3)
-3.731
 """
 
 from __future__ import annotations
 
 import os
 import re
-from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Sequence
 
 from rawsight_format.manifest import read_id_list, split_ids
 
 from ..errors import InputError
 
-__all__ = ["SceneCamera", "scene_subset", "subset_splits"]
+__all__ = ["scene_subset", "subset_splits"]
 
 #: A scene id (``000012``) or a capture id (``000012_c2``) of ``synth generate``.
 SCENE_OR_CAPTURE_ID = re.compile(r"(\d{6})(?:_c(\d+))?")
-
-
-@dataclass(frozen=True)
-class SceneCamera:
-    """Scenes sampled for one sensor (``sampled_*``), captured by another at the same
-    horizontal field of view. Sizes in mm; heights follow the output aspect."""
-
-    sampled_profile: str
-    sampled_sensor_width_mm: float
-    sampled_sensor_height_mm: float
-    sensor_width_mm: float
-    sensor_height_mm: float
-
-    @property
-    def focal_length_scale(self) -> float:
-        """Capturing focal length / sampled focal length (the ratio of sensor widths)."""
-        return self.sensor_width_mm / self.sampled_sensor_width_mm
-
-    def capture(self, scene):
-        """``scene`` (sampled for the ``sampled_*`` sensor) as the capturing camera sees it:
-        the same field of view, the capturing sensor's size."""
-        return scene.with_camera(
-            focal_length_mm=scene.camera.focal_length_mm * self.focal_length_scale,
-            sensor_width_mm=self.sensor_width_mm, sensor_height_mm=self.sensor_height_mm)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"sampled_for": self.sampled_profile,
-                "sampled_sensor_mm": [self.sampled_sensor_width_mm, self.sampled_sensor_height_mm],
-                "sensor_mm": [self.sensor_width_mm, self.sensor_height_mm],
-                "focal_length_scale": round(self.focal_length_scale, 9),
-                "rule": "same field of view: focal length x capturing / sampled sensor width"}
 
 
 def _scene_index(item: str, where: str) -> int:

@@ -536,17 +536,14 @@ def object_mesh(obj, time_s: float = 0.0) -> dict[str, Mesh]:
 
 
 # --------------------------------------------------------------------------- street
-def street_mesh(street, z_near: float | None = None) -> dict[str, Mesh]:
-    """World-space meshes of the road, markings, curbs, sidewalks and ground.
+def straight_street_mesh(street, z_near: float | None = None) -> dict[str, Mesh]:
+    """World-space meshes of a straight street's road, markings, curbs, sidewalks and ground
+    (its ``layout`` is not read).
 
     Part names are keys of ``street.materials``. A street with a layout (a cross street,
     crosswalks, parking bays: :mod:`synth.scene.context`) is built of straight pieces of
-    this one by :func:`synth.render.street_layout.layout_street_mesh`.
+    this one by :func:`synth.render.street_layout.street_mesh`, which every caller uses.
     """
-    if street.layout:
-        from .street_layout import layout_street_mesh
-
-        return layout_street_mesh(street)
     mb = MeshBuilder()
     hw = street.road_width_m / 2
     z0 = street.z_start_m

@@ -27,7 +27,8 @@ import numpy as np
 from ..scene import MATERIAL_KINDS
 from ..scene import sky as skymod
 from ..units import K_LUMINANCE, luminance_cd_m2
-from . import assets, texturing
+from . import assets, street_layout, texturing
+from .primitives import vertex_normals  # noqa: F401  (re-exported: renderer, template)
 from .atlas import TextureAtlas
 
 SKY_TEXELS = (128, 256)  # (height, width) of the sky map
@@ -62,16 +63,6 @@ def scene_key(scene) -> str:
     return json.dumps(d, sort_keys=True)
 
 
-def vertex_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """Area-weighted vertex normals (N x 3)."""
-    n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    out = np.zeros_like(v)
-    for k in range(3):
-        np.add.at(out, f[:, k], n)
-    length = np.linalg.norm(out, axis=1, keepdims=True)
-    return np.where(length > 0, out / np.maximum(length, 1e-30), np.array([0.0, 1.0, 0.0]))
-
-
 def gather_meshes(scene) -> tuple[dict, dict, list, list]:
     """Meshes of the scene grouped for the template.
 
@@ -92,7 +83,7 @@ def gather_meshes(scene) -> tuple[dict, dict, list, list]:
             shading[material_family(mat.kind)].append((v, f, mat, vel))
 
     street = []
-    for part, (v, f) in assets.street_mesh(scene.street).items():
+    for part, (v, f) in street_layout.street_mesh(scene.street).items():
         add(scene.street.materials[part], v, f, None)
         street.append((v, f))
     per_object = []

@@ -24,7 +24,7 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 
-from .assets import Mesh, MeshBuilder, box, frustum, prism_x, rot_y
+from .primitives import Mesh, MeshBuilder, box, frustum, prism_x, rot_y
 
 
 def row_z_m(count: int, spacing_m: float) -> list[float]:

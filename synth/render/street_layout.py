@@ -1,5 +1,5 @@
 """The street mesh of a street with a layout (:attr:`synth.scene.Street.layout`, drawn by
-:mod:`synth.scene.context`): straight pieces built by :func:`synth.render.assets.street_mesh`
+:mod:`synth.scene.context`): straight pieces built by :func:`synth.render.assets.straight_street_mesh`
 (so they look like the plain street), the asphalt of the intersection, zebra crosswalks
 and parking-bay markings.
 
@@ -24,7 +24,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .assets import Mesh, MeshBuilder, flat_rect_y, rot_y, street_mesh
+from .assets import straight_street_mesh
+from .primitives import Mesh, MeshBuilder, flat_rect_y, rot_y
 
 #: Height of painted markings above the asphalt (m), a little above the lane lines'.
 PAINT_Y_M = 0.005
@@ -34,7 +35,7 @@ def _piece(street, z_start_m: float, z_end_m: float) -> dict[str, Mesh]:
     """The plain street between two ``z`` (no layout, no crosswalk of its own)."""
     plain = dataclasses.replace(street, layout={}, crosswalk_z_m=None, z_start_m=z_start_m,
                                 length_m=z_end_m - z_start_m)
-    return street_mesh(plain)
+    return straight_street_mesh(plain)
 
 
 def _add(mb: MeshBuilder, parts: Mapping[str, Mesh], keep_ground: bool,
@@ -109,3 +110,10 @@ def layout_street_mesh(street) -> dict[str, Mesh]:
     for row in layout.get("parking_rows", []):
         _parking_row(mb, street, row)
     return mb.build()
+
+
+def street_mesh(street) -> dict[str, Mesh]:
+    """World-space meshes of the street's road, markings, curbs, sidewalks and ground:
+    :func:`layout_street_mesh` when the street has a layout, else the straight street of
+    :func:`synth.render.assets.straight_street_mesh`."""
+    return layout_street_mesh(street) if street.layout else straight_street_mesh(street)

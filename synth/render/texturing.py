@@ -34,8 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import assets, tiles
-from .primitives import box, quads_to_tris
+from . import assets, street_layout, tiles
+from .primitives import box, quads_to_tris, vertex_normals
 
 ASPHALT_CELL_M = 4.0
 PAVER_CELL_M = 2.0
@@ -125,7 +125,7 @@ def _street_tile(kind: str, variant: str, instance: int, tint, rng) -> Tile:
 def street_pieces(street, rng: np.random.Generator) -> dict[str, list[Piece]]:
     """The street's meshes (:func:`synth.render.assets.street_mesh`) as pieces, the
     asphalt, sidewalk tops and curb tops in textured grid cells."""
-    flat = assets.street_mesh(street)
+    flat = street_layout.street_mesh(street)
     out = {part: [Piece(v, f)] for part, (v, f) in flat.items() if part not in ("asphalt", "sidewalk")}
     hw, sw, ch = street.road_width_m / 2, street.sidewalk_width_m, street.curb_height_m
     z0, z1 = street.z_start_m, street.z_start_m + street.length_m
@@ -294,7 +294,6 @@ def _wrapped(v: np.ndarray, f: np.ndarray, uv: np.ndarray, tile: Tile) -> Piece:
     un-indexes those triangles; their normals stay the indexed mesh's (smooth)."""
     if uv.min() >= -1e-6 and uv.max() <= 1 + 1e-6:
         return Piece(v, f, uv, tile)
-    from .buffers import vertex_normals
 
     normals = vertex_normals(v, f)
     tri_uv = uv[f]  # M x 3 x 2
