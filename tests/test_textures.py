@@ -189,10 +189,11 @@ def test_textured_render_differs_from_flat_and_is_deterministic(renders):
     assert renders["a_again"].radiance.tobytes() == tex.radiance.tobytes()
 
 
-@pytest.mark.xfail(strict=True, reason="measured on 2 cores under load: 2 of 51 kernel launches "
-                   "(one hash) while rendering the same scene with new textures were not seen "
-                   "for the first render; which kernel (render or a parameter update) is not "
-                   "yet known (issue 22 part 2, open)")
+@pytest.mark.xfail(strict=False, reason="not reliable yet (issue 22 part 2, open): in a "
+                   "helper's run under load 2 of 51 kernel launches (one hash) of the same scene "
+                   "with new textures were not seen for the first render; in two clean-clone "
+                   "suite runs it failed once and passed once; which kernel (render or a "
+                   "parameter update) is not yet known")
 def test_new_textures_refill_the_atlases_without_compiling(renders):
     seen = {k["hash"] for k in renders["a_kernels"]}
     launched = renders["b_kernels"]
