@@ -413,13 +413,6 @@ def worker_renderer(task) -> RenderBackend:
     return renderer_for(None, task.job.scene_config)
 
 
-def worker_renderer(task) -> RenderBackend:
-    """The renderer a worker process makes for a batch of tasks (``task.threads`` Dr.Jit
-    threads; :func:`synth.dataset.runner.run_batch`)."""
-    limit_threads(task.threads)
-    return renderer_for(None, task.job.scene_config)
-
-
 def limit_threads(threads: int | None) -> None:
     """Give each worker its share of the cores (Dr.Jit otherwise uses all of them)."""
     if not threads:
