@@ -177,6 +177,41 @@ def test_an_experiment_under_torchrun_trains_its_runs_like_one_process(tiny_data
     assert load_checkpoint(run_b / "last.pt")["iteration"] == 4
 
 
+@pytest.fixture(scope="module")
+def masked_data(tmp_path_factory):
+    from fixtures_canonical import make_masked_dataset
+
+    return make_masked_dataset(tmp_path_factory.mktemp("masked") / "ds", n=8, size=(64, 64),
+                               seed=5)
+
+
+@pytest.mark.slow
+def test_the_augmentation_recipe_under_torchrun_gives_the_weights_of_one_process(
+        masked_data, tmp_path, capsys):
+    """cpu-small's copy-paste (and the other levers of issue 21: re-exposure, scale jitter)
+    under torchrun: every item's augmentation is drawn from its own seeded generator, so two
+    ranks reach the weights of one process that samples per image."""
+    augment = ["--augment", "paste,reexpose,jitter,flip", "--paste-probability", "1.0"]
+    single, dist_run = tmp_path / "single", tmp_path / "ddp"
+    plain = tmp_path / "plain"
+    assert main(_args(masked_data, single, 1) + augment + ["--per-image-sampling"]) == 0, \
+        capsys.readouterr().err
+    assert main(_args(masked_data, plain, 1) + ["--per-image-sampling"]) == 0
+    res = _torchrun(_args(masked_data, dist_run, 1) + augment)
+    assert res.returncode == 0, res.stderr[-3000:]
+    a, b = load_checkpoint(single / "last.pt"), load_checkpoint(dist_run / "last.pt")
+    assert a["iteration"] == b["iteration"] == 3
+    diff = _max_diff(a["state_dict"], b["state_dict"])
+    # the augmentation changed what was learned: the plain run's weights are far away
+    apart = _max_diff(a["state_dict"], load_checkpoint(plain / "last.pt")["state_dict"])
+    print(f"max |single - 2 processes| with the levers on: {diff:.3g}; "
+          f"|levers - no augmentation|: {apart:.3g}")
+    for k in a["state_dict"]:
+        torch.testing.assert_close(b["state_dict"][k], a["state_dict"][k], atol=ATOL,
+                                   rtol=RTOL, msg=k)
+    assert apart > 100 * max(diff, 1e-9)
+
+
 @pytest.mark.slow
 def test_rank_0s_refusal_stops_every_rank(tiny_data, tmp_path):
     """Rank 0 alone checks the --out folder; its sentence reaches the other rank, which
