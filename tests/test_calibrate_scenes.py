@@ -3,7 +3,9 @@
 One ``synth sweep --param iso --pair`` per photosite mode renders three street scenes of
 seed 3 (overcast, night, overcast: a night frame gives the smooth area near black that pins
 ``O``) once and exposes each at ISO 400, 1600 and 6400 at the same brightness. Small frames
-and 4 spp keep the module at two sweeps of three renders each.
+and 4 spp keep the module at two sweeps of three renders each. Single photosites meet the
+targets frame by frame; the default binned output meets them with ``paired=True``
+(``--paired``: the three frames of one render pair up), not frame by frame (strict xfail).
 """
 
 from __future__ import annotations
@@ -90,14 +92,35 @@ def test_single_photosites_explain_their_blocks(scenes):
         assert dropped["edge"] > 0 and blocks["block"] in (4, 8)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "issue 23 part 6, open: the default binned output (about 58 R / 116 G photosites a site at "
-    "400 x 260) averages photosites each clipped at raw 0 by the ADC, so near black a site is "
-    "not the censored normal calibrate models, and its weaker noise lets the scenes' texture "
-    "in: measured S x1.18-1.55 and O x0.14-0.35 of the tag (O not pinned anywhere)"))
-def test_binned_output_meets_the_targets(scenes, tmp_path):
+def test_binned_output_meets_the_targets_paired(scenes, tmp_path):
+    """The default binned output (about 58 R / 116 G photosites a site at 400 x 260), paired
+    by render (``--paired``): each frame's noise is what it does not share with a frame of
+    the same render at another ISO, so texture and render residual cancel, and every site is
+    fitted as the mean of photosites each clipped at raw 0 (counts from the meta files).
+    S within 10 % everywhere, O within 30 % where pinned, pinned at ISO 1600 and 6400."""
     _, paths = scenes["area"]
-    summary = calibrate(paths, tmp_path / "binned.yaml", base="nikon-d3200")
+    messages: list[str] = []
+    summary = calibrate(paths, tmp_path / "binned.yaml", base="nikon-d3200", paired=True,
+                        report=messages.append)
     lines, failures = truth_table(summary, paths)
-    print("\nstreet scenes, binned output, estimate / NoiseProfile tag:\n" + "\n".join(lines))
+    print("\nstreet scenes, binned output, paired, estimate / NoiseProfile tag:\n" + "\n".join(lines))
+    assert not failures, (failures, messages)
+    for iso in ("400", "1600", "6400"):
+        entry = summary["iso"][iso]
+        assert entry["paired_files"] == SCENES and entry["photosites_rgb"] == [58, 116, 58]
+    assert all(b["O_pinned"] for iso in ("1600", "6400")
+               for b in summary["iso"][iso]["blocks"].values()), messages
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+    "binned output, one frame at a time (no --paired): with the clipped-photosite model the "
+    "estimates are S x0.80-1.21 and O x1.05-1.35 of the tag (O not pinned at ISO 400): "
+    "scene texture and render residual that pass the block tests are no longer small "
+    "against noise averaged over 58-116 photosites; pairing frames of one render removes them"))
+def test_binned_output_single_frames_miss_the_targets(scenes, tmp_path):
+    _, paths = scenes["area"]
+    summary = calibrate(paths, tmp_path / "binned-single.yaml", base="nikon-d3200")
+    lines, failures = truth_table(summary, paths)
+    print("\nstreet scenes, binned output, single frames, estimate / NoiseProfile tag:\n"
+          + "\n".join(lines))
     assert not failures, failures

@@ -25,6 +25,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--name", default=None, help="profile name (default: from --out)")
     p.add_argument("--block", type=int, default=8,
                    help="block side in Haar coefficients (default 8 = 32 x 32 raw pixels)")
+    p.add_argument("--paired", action="store_true",
+                   help="pair frames of one static scene at one brightness (synth datasets: "
+                        "the same render, from the meta files) and take each frame's noise "
+                        "from what it does not share with its partner: texture cancels")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 
@@ -38,7 +42,8 @@ def print_summary(summary: dict) -> None:
             f"{'' if entry['blocks'][c].get('O_pinned') else ' (O not pinned)'} "
             f"({v['blocks']} blocks of {entry['blocks'][c]['block']}, residual "
             f"{v['residual']:.3f})" for c, v in entry["curves"].items())
-        print(f"  ISO {iso} ({entry['files']} files)  {cells}")
+        paired = f", {entry['paired_files']} paired" if entry.get("paired_files") else ""
+        print(f"  ISO {iso} ({entry['files']} files{paired})  {cells}")
     for key, fit in summary["fits"].items():
         print(f"  {key}: {fit['value']} ({fit['files']} files, residual {fit['residual']:.3f})")
 
@@ -50,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
     if args.block < 2:
         raise InputError(f"--block must be at least 2, got {args.block}")
     summary = calibrate(args.raw, args.out, base=args.base, name=args.name, block=args.block,
+                        paired=args.paired,
                         report=lambda s: print(f"synth calibrate: {s}", file=sys.stderr))
     if args.json:
         print(json.dumps(summary, indent=1))

@@ -9,6 +9,7 @@ from typing import Any
 
 from ...errors import InputError
 from ...sensor.profiles import SENSORS_DIR, load_profile
+from .frames import apply_synth_meta
 from .profile_out import build_profile, profile_name, write_profile
 from .rawfile import RawImage, read_raw_image
 from .sensorfit import fit_sensor, iso_noise_curves
@@ -19,20 +20,32 @@ DEFAULT_BASE = "nikon-d3200"
 
 def read_images(paths: Sequence[str | os.PathLike], report: Callable[[str], None]
                 ) -> list[RawImage]:
-    """Read every file; a file that cannot be read is reported (one sentence) and skipped."""
+    """Read every file; a file that cannot be read is reported (one sentence) and skipped.
+    A synth dataset's DNG takes its photosite counts and render from its meta file
+    (:func:`synth.analysis.calibration.frames.apply_synth_meta`)."""
     images = []
     for path in paths:
         try:
-            images.append(read_raw_image(path))
+            image = read_raw_image(path)
         except InputError as exc:
             report(f"skipped: {exc}")
+            continue
+        problem = apply_synth_meta(image)
+        if problem:
+            report(problem)
+        images.append(image)
     return images
 
 
 def calibrate(paths: Sequence[str | os.PathLike], out: str | os.PathLike, *,
               base: str | None = None, name: str | None = None, block: int = 8,
-              report: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
+              paired: bool = False, report: Callable[[str], None] = lambda s: None
+              ) -> dict[str, Any]:
     """Estimate the noise of ``paths`` and write a sensor profile to ``out``.
+
+    ``paired``: frames of one static scene at one level are paired and each frame's noise
+    is what it does not share with its partner (``--paired``; see
+    :mod:`synth.analysis.calibration.frames`).
 
     Returns a summary: per-ISO curves (``S``, ``O`` per channel with blocks and residual),
     the fitted values and the problems met. Raises :class:`InputError` when no file can be
@@ -44,7 +57,7 @@ def calibrate(paths: Sequence[str | os.PathLike], out: str | os.PathLike, *,
     images = read_images(paths, report)
     if not images:
         raise InputError("none of the raw files could be read")
-    curves, problems = iso_noise_curves(images, block=block)
+    curves, problems = iso_noise_curves(images, block=block, paired=paired)
     for problem in problems:
         report(problem)
     curves = {iso: c for iso, c in curves.items() if c.curves}

@@ -35,6 +35,17 @@ texture); it is fitted and reported, never written into a profile.
    large share of the variance.
 5. :func:`fit_without_outliers`: points far above the first fit (texture that passed the
    tests, pooled into one level) are left out and the curve refitted once.
+
+Two extensions for data that is not one photosite per value or not one frame per scene:
+
+- *binned values* (``photosites > 1``, :func:`mean_of_clipped_photosites`): each value is
+  the mean of ``n`` photosites each rounded and clipped by the ADC before the average;
+- *paired frames* (:attr:`BlockStats.paired`, :func:`paired_variance`): with a second frame
+  of the same scene at the same level, a block's noise is the mean of
+  ``HH_a (HH_a - HH_b)``, which the scene's own HH does not bias; its point is the mean over
+  the blocks (not the median) with the blocks' scatter as standard error, and the smooth
+  blocks are chosen on a third frame (``selector``) so the selection does not look at
+  either frame's noise.
 """
 
 from __future__ import annotations
@@ -74,6 +85,10 @@ class BlockStats:
     make ``hh`` exceed it); ``ll_curvature``: 4 x the variance of the block's LL about its
     least-squares plane (a flat or linearly shaded block gives the noise variance, texture
     and shading that bends more). ``coefficients``: HH coefficients per block.
+    ``paired``: with a partner frame of the same scene at the same level (:func:`block_stats`'s
+    ``partner``), the block mean of ``HH_a (HH_a - HH_b)``: the scene's own HH (texture,
+    render residual) is common to both frames and cancels in expectation, the noise of ``a``
+    is what is left (``E[(t + e_a)(e_a - e_b)] = var(e_a)``).
     """
 
     level: np.ndarray
@@ -84,6 +99,7 @@ class BlockStats:
     coefficients: int
     hh_mad: np.ndarray | None = None
     ll_curvature: np.ndarray | None = None
+    paired: np.ndarray | None = None
 
     def rejections(self, ratio: float = SMOOTH_RATIO) -> dict[str, np.ndarray]:
         """Why blocks are not smooth: reason -> boolean mask, each block under its first
@@ -123,7 +139,7 @@ class BlockStats:
             raise ValueError("block statistics of different block sizes cannot be pooled")
         cat = [np.concatenate([getattr(p, k) for p in parts]) for k in ("level", "hh", "lh", "hl", "peak")]
         optional = {}
-        for key in ("hh_mad", "ll_curvature"):
+        for key in ("hh_mad", "ll_curvature", "paired"):
             if all(getattr(p, key) is not None for p in parts):
                 optional[key] = np.concatenate([getattr(p, key) for p in parts])
         return BlockStats(*cat, coefficients=ks.pop(), **optional)
@@ -141,36 +157,54 @@ def plane_residual_variance(blocks_2d: np.ndarray) -> np.ndarray:
     return (resid * resid).sum(axis=0) / max(b * b - 3, 1)
 
 
-def block_stats(plane: np.ndarray, block: int = 8) -> BlockStats:
+def haar_bands(plane: np.ndarray, nby: int, nbx: int, side: int
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One-level unit-norm Haar bands LL (the mean), HH, LH, HL of a plane's whole blocks."""
+    p = np.asarray(plane, dtype=np.float64)[:nby * side, :nbx * side]
+    a, b = p[0::2, 0::2], p[0::2, 1::2]
+    c, d = p[1::2, 0::2], p[1::2, 1::2]
+    return (a + b + c + d) / 4.0, (a - b - c + d) / 2.0, (a + b - c - d) / 2.0, (a - b + c - d) / 2.0
+
+
+def block_stats(plane: np.ndarray, block: int = 8, partner: np.ndarray | None = None,
+                selector: np.ndarray | None = None) -> BlockStats:
     """Haar statistics of non-overlapping ``block x block`` coefficient blocks of a plane.
 
     ``plane``: ``h x w`` normalised values; each block covers ``2 block x 2 block`` plane
-    pixels. Returns empty arrays when the plane holds no whole block.
+    pixels. ``partner``: the same plane of another frame of the same scene at the same level
+    (same shape); it fills :attr:`BlockStats.paired`. ``selector``: a frame of the same
+    scene whose bands give the smoothness tests' statistics (``hh``, ``lh``, ``hl``,
+    ``peak``, ``hh_mad``, ``ll_curvature``) instead of ``plane``'s: selecting blocks on a
+    frame whose noise is independent of ``plane``'s and ``partner``'s keeps the selection
+    from biasing :attr:`BlockStats.paired` (a block kept because its own noise happened to
+    pass the tests). ``level`` is always ``plane``'s. Returns empty arrays when the plane
+    holds no whole block.
     """
-    plane = np.asarray(plane, dtype=np.float64)
     side = 2 * block
     nby, nbx = plane.shape[0] // side, plane.shape[1] // side
-    p = plane[:nby * side, :nbx * side]
-    a, b = p[0::2, 0::2], p[0::2, 1::2]
-    c, d = p[1::2, 0::2], p[1::2, 1::2]
-    ll = (a + b + c + d) / 4.0
-    hh = (a - b - c + d) / 2.0
-    lh = (a + b - c - d) / 2.0
-    hl = (a - b + c - d) / 2.0
+    ll, hh, lh, hl = haar_bands(plane, nby, nbx, side)
 
     def blocks(band: np.ndarray) -> np.ndarray:
         return band.reshape(nby, block, nbx, block).transpose(0, 2, 1, 3).reshape(nby * nbx, -1)
 
+    level = blocks(ll).mean(axis=1)
+    paired = None
+    if partner is not None:
+        hh_partner = blocks(haar_bands(partner, nby, nbx, side)[1])
+        hh_own = blocks(hh)
+        paired = (hh_own * (hh_own - hh_partner)).mean(axis=1)
+    if selector is not None:
+        ll, hh, lh, hl = haar_bands(selector, nby, nbx, side)
     hh_blocks = blocks(hh)
     hh2 = hh_blocks ** 2
     total = hh2.sum(axis=1)
     peak = np.where(total > 0, hh2.max(axis=1) / np.maximum(total, 1e-300), 1.0)
     hh_mad = (np.median(np.abs(hh_blocks), axis=1) / MAD_TO_SIGMA) ** 2
     ll_blocks = blocks(ll).reshape(-1, block, block)
-    return BlockStats(level=blocks(ll).mean(axis=1), hh=hh2.mean(axis=1),
+    return BlockStats(level=level, hh=hh2.mean(axis=1),
                       lh=blocks(lh).var(axis=1), hl=blocks(hl).var(axis=1), peak=peak,
                       coefficients=block * block, hh_mad=hh_mad,
-                      ll_curvature=4.0 * plane_residual_variance(ll_blocks))
+                      ll_curvature=4.0 * plane_residual_variance(ll_blocks), paired=paired)
 
 
 def median_chi2_factor(k: int) -> float:
@@ -201,13 +235,23 @@ class NoisePoints:
     variance: np.ndarray
     blocks: np.ndarray
     coefficients: int
+    #: Relative standard error of each variance where measured (paired frames); else the
+    #: median of ``chi^2_k / k``'s (:meth:`relative_se`).
+    rel_se: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.x)
 
+    def relative_se(self) -> np.ndarray:
+        """Relative standard error of each point's variance."""
+        if self.rel_se is not None:
+            return self.rel_se
+        return MEDIAN_EFFICIENCY * np.sqrt(2.0 / (self.coefficients * self.blocks))
+
     def subset(self, mask: np.ndarray) -> NoisePoints:
         """The points where ``mask`` is true."""
-        return NoisePoints(self.x[mask], self.variance[mask], self.blocks[mask], self.coefficients)
+        return NoisePoints(self.x[mask], self.variance[mask], self.blocks[mask], self.coefficients,
+                           None if self.rel_se is None else self.rel_se[mask])
 
 
 def binned_points(stats: BlockStats, *, bins: int = 40, min_blocks: int = 8,
@@ -225,11 +269,12 @@ def binned_points(stats: BlockStats, *, bins: int = 40, min_blocks: int = 8,
     level, hh = stats.level[mask], stats.hh[mask]
     order = np.argsort(level, kind="stable")
     level, hh = level[order], hh[order]
+    paired = None if stats.paired is None else stats.paired[mask][order]
     min_blocks = max(int(min_blocks), 1)
     target = max(min_blocks, len(level) // (2 * bins))
     k = max(stats.coefficients, 1)
     factor = smooth_median_factor(k)
-    xs, vs, ns = [], [], []
+    xs, vs, ns, ses = [], [], [], []
     start = 0
     while len(level) - start >= min_blocks:
         by_width = int(np.searchsorted(level, level[start] + 1.0 / bins, side="right"))
@@ -242,10 +287,34 @@ def binned_points(stats: BlockStats, *, bins: int = 40, min_blocks: int = 8,
         if len(level) - stop < min_blocks:
             stop = len(level)
         xs.append(float(level[start:stop].mean()))
-        vs.append(float(np.median(hh[start:stop]) / factor))
         ns.append(stop - start)
+        if paired is None:
+            vs.append(float(np.median(hh[start:stop]) / factor))
+        else:
+            variance, rel_se = paired_variance(paired[start:stop], k)
+            vs.append(variance)
+            ses.append(rel_se)
         start = stop
-    return NoisePoints(np.array(xs), np.array(vs), np.array(ns, dtype=int), stats.coefficients)
+    return NoisePoints(np.array(xs), np.array(vs), np.array(ns, dtype=int), stats.coefficients,
+                       np.array(ses) if paired is not None else None)
+
+
+def paired_variance(paired: np.ndarray, coefficients: int) -> tuple[float, float]:
+    """The noise variance of a group of paired blocks (:attr:`BlockStats.paired`) and its
+    relative standard error.
+
+    The mean, not a median: a block's ``HH_a (HH_a - HH_b)`` is a sum of a chi-square-like
+    part and symmetric cross terms (texture times noise), so only the mean is unbiased. Its
+    standard error is the blocks' own scatter over ``sqrt(n)``, never below what white noise
+    alone gives (``sqrt(2 / (k n))``); a mean at or below 0 (too few blocks) gets an
+    infinite one.
+    """
+    n = len(paired)
+    mean = float(paired.mean())
+    if mean <= 0:
+        return max(mean, 1e-30), math.inf
+    scatter = float(paired.std(ddof=1)) / math.sqrt(n) / mean if n > 1 else math.inf
+    return mean, max(scatter, math.sqrt(2.0 / (coefficients * n)))
 
 
 def clipped_moments(mu: np.ndarray, variance: np.ndarray, lo: float, hi: float
@@ -289,13 +358,19 @@ def rounded_floor_moments(mu: np.ndarray, variance: np.ndarray, lo: float, step:
 
 
 def clipped_variance_at(x: np.ndarray, params: Sequence[float], lo: float, hi: float = 1.0,
-                        step: float | None = None) -> np.ndarray:
+                        step: float | None = None, photosites: int = 1,
+                        photosite_step: float | None = None) -> np.ndarray:
     """Variance of a clipped observation whose *observed* mean is ``x``, model ``S, O, P``.
 
     ``step``: the quantisation step (normalised units); where given, levels within a few
     noise deviations of ``lo`` with under 3 steps of noise use
     :func:`rounded_floor_moments`, elsewhere the continuous :func:`clipped_moments`.
+    ``photosites``: each value is the mean of this many photosites, each digitised (rounded
+    to ``photosite_step``, default ``step``, and clipped at ``lo`` and ``hi``) before the
+    average (:func:`mean_of_clipped_photosites`).
     """
+    if photosites > 1:
+        return mean_of_clipped_photosites(x, params, lo, hi, step, photosites, photosite_step)
     s, o, p = params
     sigma_lo = math.sqrt(max(s * max(lo, 0.0) + o + p * lo * lo, 1e-30))
     sigma_hi = math.sqrt(max(s * hi + o + p * hi * hi, 1e-30))
@@ -311,6 +386,30 @@ def clipped_variance_at(x: np.ndarray, params: Sequence[float], lo: float, hi: f
             mean[near], var[near] = rounded_floor_moments(mu[near], variance[near], lo, step)
     mean = np.maximum.accumulate(mean)  # monotone for interpolation
     return np.interp(x, mean, var)
+
+
+def mean_of_clipped_photosites(x: np.ndarray, params: Sequence[float], lo: float, hi: float,
+                               step: float | None, photosites: int,
+                               photosite_step: float | None) -> np.ndarray:
+    """Variance at observed mean ``x`` of the mean of ``n = photosites`` photosites, each
+    clipped and rounded by the ADC before the average (a binned or down-sampled raw).
+
+    ``S, O`` are the site's (the NoiseProfile's): one photosite has ``n S`` and
+    ``n (O - step^2 / 12)`` (the storage rounding of the mean, ``step``, happens once, after
+    the average). The photosite's censored, rounded moments (:func:`clipped_variance_at`
+    with one photosite) give the site's mean, its variance over ``n`` plus the storage
+    rounding; ``P x^2`` (texture, PRNU of the site) is added at the site. Near black a site
+    of many photosites is *not* a censored normal: its mean stays above black and its
+    variance is ``var(max(0, N(mu, n S mu + n O))) / n``, which the site-level model
+    misses by orders of magnitude.
+    """
+    s, o, p = params
+    n = float(photosites)
+    storage = step * step / 12.0 if step else 0.0
+    one = clipped_variance_at(x, [n * s, n * max(o - storage, 1e-30), 0.0], lo, hi,
+                              photosite_step if photosite_step else step)
+    x = np.asarray(x, dtype=np.float64)
+    return one / n + storage + p * x * x
 
 
 @dataclass
@@ -366,7 +465,8 @@ def initial_guess(points: NoisePoints, lo: float) -> np.ndarray:
 
 
 def fit_noise_curve(points: NoisePoints, *, lo: float = 0.0, hi: float = 1.0,
-                    step: float | None = None, files: int = 1, quadratic: bool = True) -> NoiseCurve | None:
+                    step: float | None = None, files: int = 1, quadratic: bool = True,
+                    photosites: int = 1, photosite_step: float | None = None) -> NoiseCurve | None:
     """Robust fit of the clipped model to the points; ``None`` with fewer than 3 points.
 
     Residuals are ``ln(observed / model) / standard error`` (symmetric, so scattered points
@@ -385,14 +485,14 @@ def fit_noise_curve(points: NoisePoints, *, lo: float = 0.0, hi: float = 1.0,
     v_min, v_max = float(points.variance.min()), float(points.variance.max())
     scale = np.array([max(guess[0], 1e-6 * v_max), max(guess[1], v_min, 1e-30),
                       max(guess[2], guess[0], 1e-12)])
-    se_rel = MEDIAN_EFFICIENCY * np.sqrt(2.0 / (points.coefficients * points.blocks))
+    se_rel = points.relative_se()
     n_params = 3 if quadratic else 2
 
     def params_of(u: np.ndarray) -> list[float]:
         return list(u * scale[:n_params]) + [0.0] * (3 - n_params)
 
     def residuals(u: np.ndarray) -> np.ndarray:
-        model = clipped_variance_at(points.x, params_of(u), lo, hi, step)
+        model = clipped_variance_at(points.x, params_of(u), lo, hi, step, photosites, photosite_step)
         return np.log(np.maximum(points.variance, 1e-30) / np.maximum(model, 1e-30)) / se_rel
 
     # Two starts: the linear guess, and the same with O at the quietest point's variance
@@ -403,7 +503,7 @@ def fit_noise_curve(points: NoisePoints, *, lo: float = 0.0, hi: float = 1.0,
                                 loss="soft_l1", f_scale=2.0) for u0 in starts),
                  key=lambda r: r.cost)
     s, o, p = params_of(result.x)
-    model = clipped_variance_at(points.x, [s, o, p], lo, hi, step)
+    model = clipped_variance_at(points.x, [s, o, p], lo, hi, step, photosites, photosite_step)
     rel = (points.variance - model) / np.maximum(model, 1e-30)
     weights = points.blocks / points.blocks.sum()
     rel_se = parameter_rel_se(result, scale[:n_params])
@@ -441,8 +541,9 @@ def fit_without_outliers(points: NoisePoints, *, outlier_se: float = OUTLIER_SE,
     if curve is None:
         return None, points.subset(np.zeros(len(points), dtype=bool))
     model = clipped_variance_at(points.x, [curve.S, curve.O, curve.P], kwargs.get("lo", 0.0),
-                                kwargs.get("hi", 1.0), kwargs.get("step"))
-    se_rel = MEDIAN_EFFICIENCY * np.sqrt(2.0 / (points.coefficients * points.blocks))
+                                kwargs.get("hi", 1.0), kwargs.get("step"),
+                                kwargs.get("photosites", 1), kwargs.get("photosite_step"))
+    se_rel = points.relative_se()
     z = np.log(np.maximum(points.variance, 1e-30) / np.maximum(model, 1e-30)) / se_rel
     outlier = (z > outlier_se) & (points.variance > 1.25 * model)
     if not outlier.any() or len(points) - int(outlier.sum()) < 3:

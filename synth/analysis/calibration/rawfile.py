@@ -32,7 +32,12 @@ class RawImage:
 
     ``mosaic``: ``H x W`` float64 stored values (black level included); ``black_level`` and
     ``white_level`` in the same units; ``camera``: ISO, exposure time (s), F-number, focal
-    length (mm), ``None`` where the file does not say.
+    length (mm), ``None`` where the file does not say. ``photosites``: photosites each stored
+    value averages, R, G, B (1: a camera's own raw file); ``photosite_span``: white minus
+    black of one photosite in ADC units (``None``: ``span``, one photosite per value);
+    ``scene_key``: frames with the same key show the same static scene (synth: one render),
+    ``None`` when unknown. :func:`synth.analysis.calibration.frames.apply_synth_meta` fills
+    the last three from a synth dataset's meta file.
     """
 
     path: str
@@ -44,10 +49,18 @@ class RawImage:
     make: str | None = None
     model: str | None = None
     color_matrix: list[float] | None = None
+    photosites: tuple[int, int, int] = (1, 1, 1)
+    photosite_span: float | None = None
+    scene_key: str | None = None
 
     @property
     def span(self) -> float:
         return float(self.white_level - self.black_level)
+
+    @property
+    def photosite_step(self) -> float:
+        """One ADC unit of one photosite, normalised (``1 / span`` for one photosite a value)."""
+        return 1.0 / (self.photosite_span or self.span)
 
     def normalised(self) -> np.ndarray:
         """``H x W`` ``(v - black) / (white - black)``."""

@@ -7,19 +7,23 @@ whichever gives ``S`` the smaller standard error), the blocks seen, kept, and dr
 (``edge``, ``spike``, ``texture``, ``not_flat``, ``constant``, and ``outlier_points``: the
 blocks of points left out of the fit), and ``O_pinned``: whether ``O``'s standard error
 is within :data:`MAX_O_REL_SE` (frames without dark smooth area give ``S`` only).
-:func:`fit_sensor` turns the green curves into the model of :mod:`synth.sensor` (one
-photosite per raw value, as in a camera's own raw file):
+:func:`fit_sensor` turns the green curves into the model of :mod:`synth.sensor`, per
+photosite (a value that averages ``n`` photosites, ``RawImage.photosites``, has ``n`` times
+weaker ``S`` and, up to the storage rounding, ``O``; ``(W - B)`` below is one photosite's):
 
-- conversion gain ``K(ISO) = S (W - B)`` DN per electron at each ISO; the model's
+- conversion gain ``K(ISO) = S n (W - B)`` DN per electron at each ISO; the model's
   ``K = K_base ISO / ISO_base`` is fitted in log space (weights: the blocks each curve rests
   on); its residual is the RMS relative deviation of the per-ISO gains from the line;
-- read noise: ``O (W - B)^2 - 1/12 = K^2 pre^2 + post_dn^2`` (DN^2, quantisation removed):
+- read noise: ``(O - s^2/12) n (W - B)^2 - 1/12 = K^2 pre^2 + post_dn^2`` (DN^2, the
+  storage step ``s`` of an averaged value and the photosite's quantisation removed):
   non-negative least squares in ``K^2`` across ISOs gives the part before the gain
   (electrons) and after it (DN, fixed; the profile stores it in electrons at base ISO).
   With one ISO only the total is measurable; the split then keeps the base profile's
   pre-amplifier value.
 
-A single frame's variance also holds the fixed patterns (DSNU adds to ``O``, PRNU and
+With ``paired=True`` (:mod:`synth.analysis.calibration.frames`) a frame's noise is what it
+does not share with a frame of the same scene (texture, PRNU and render residual cancel;
+DSNU only at equal gain). A single frame's variance also holds the fixed patterns (DSNU adds to ``O``, PRNU and
 texture to the nuisance ``P x^2``), which the NoiseProfile of a synthetic DNG (temporal
 noise only) leaves out.
 """
@@ -36,6 +40,7 @@ import numpy as np
 
 from ...errors import InputError
 from ...sensor.model import QUANTISATION_VARIANCE_DN2
+from .frames import Pair, pair_partners
 from .noise import BlockStats, NoiseCurve, binned_points, block_stats, fit_without_outliers
 from .rawfile import CHANNELS, RawImage
 
@@ -63,9 +68,17 @@ class IsoCurves:
     unreliable: dict[str, NoiseCurve] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
     blocks: dict[str, dict[str, Any]] = field(default_factory=dict)
+    photosites: tuple[int, int, int] = (1, 1, 1)
+    photosite_span: float | None = None
+    paired_files: int = 0
+
+    def photosite_gain_factor(self, channel: str) -> float:
+        """``n (W - B)_photosite``: a site's ``S`` times this is one photosite's gain (DN/e-)."""
+        return self.photosites[CHANNELS.index(channel)] * (self.photosite_span or self.span)
 
     def to_dict(self) -> dict[str, Any]:
         out = {"iso": self.iso, "files": len(self.files), "span": self.span,
+               "photosites_rgb": list(self.photosites), "paired_files": self.paired_files,
                "curves": {c: v.to_dict() for c, v in self.curves.items()},
                "blocks": {c: dict(v) for c, v in self.blocks.items()},
                "problems": list(self.problems)}
@@ -74,10 +87,17 @@ class IsoCurves:
         return out
 
 
-def image_block_stats(image: RawImage, block: int = 8) -> dict[int, BlockStats]:
-    """Channel index -> pooled block statistics of the image's CFA planes."""
-    return {c: BlockStats.concatenate([block_stats(p, block) for p in planes])
-            for c, planes in image.planes().items()}
+def image_block_stats(image: RawImage, block: int = 8, pair: Pair | None = None
+                      ) -> dict[int, BlockStats]:
+    """Channel index -> pooled block statistics of the image's CFA planes; with a ``pair``
+    (partner and selector frames of the same scene), :attr:`BlockStats.paired` too and
+    the smoothness tests on the selector's planes."""
+    theirs = pair.partner.planes() if pair is not None else None
+    chooser = pair.selector.planes() if pair is not None else None
+    return {c: BlockStats.concatenate([
+        block_stats(p, block, None if theirs is None else theirs[c][i],
+                    None if chooser is None else chooser[c][i])
+        for i, p in enumerate(planes)]) for c, planes in image.planes().items()}
 
 
 def no_smooth_blocks_problem(image: RawImage, stats: dict[int, BlockStats]) -> str:
@@ -120,8 +140,10 @@ def channel_curve(entry: IsoCurves, letter: str, pooled: Mapping[int, BlockStats
         if smooth < MIN_SMOOTH_BLOCKS or len(points) < MIN_POINTS:
             fits.append((math.inf, record, None))
             continue
-        curve, outliers = fit_without_outliers(points, lo=lo, hi=1.0, step=1.0 / entry.span,
-                                               files=files, quadratic=quadratic)
+        curve, outliers = fit_without_outliers(
+            points, lo=lo, hi=1.0, step=1.0 / entry.span, files=files, quadratic=quadratic,
+            photosites=entry.photosites[CHANNELS.index(letter)],
+            photosite_step=1.0 / (entry.photosite_span or entry.span))
         record["dropped"]["outlier_points"] = int(outliers.blocks.sum())
         record["outlier_points"] = {"x": outliers.x.tolist(), "blocks": outliers.blocks.tolist()}
         fits.append((math.inf if curve is None else curve.S_rel_se, record, curve))
@@ -166,7 +188,8 @@ def o_pinned(curve: NoiseCurve) -> bool:
 
 
 def iso_noise_curves(images: Iterable[RawImage], *, block: int = 8, min_blocks: int = 8,
-                     quadratic: bool = True) -> tuple[dict[float, IsoCurves], list[str]]:
+                     quadratic: bool = True, paired: bool = False
+                     ) -> tuple[dict[float, IsoCurves], list[str]]:
     """Per-ISO, per-channel noise curves of ``images``; returns them and the problems found.
 
     Files without an ISO are left out with a sentence naming them; so is a channel or an
@@ -176,17 +199,27 @@ def iso_noise_curves(images: Iterable[RawImage], *, block: int = 8, min_blocks: 
     A curve whose residual exceeds :data:`MAX_RESIDUAL` or whose ``S`` has a relative
     standard error over :data:`MAX_S_REL_SE` goes to ``unreliable``, reported, and not into
     the sensor fit; one whose ``O`` is not pinned (:func:`o_pinned`) is reported and gives
-    ``S`` only.
+    ``S`` only. ``paired``: frames of one scene at one level are paired
+    (:func:`synth.analysis.calibration.frames.pair_partners`) and each paired frame's noise
+    is what it does not share with its partner (:attr:`BlockStats.paired`); unpaired frames
+    of an ISO pool with paired ones only when none is paired (their texture would bias).
+    Values that average several photosites (``RawImage.photosites``) are fitted with the
+    model of a mean of photosites each clipped before the average.
     """
     sizes = [block] + ([block // 2] if block >= 8 else [])
     problems: list[str] = []
+    images = list(images)
+    partners: dict[str, Pair] = {}
+    if paired:
+        partners, pair_problems = pair_partners(images)
+        problems += pair_problems
     groups: dict[float, list[tuple[RawImage, dict[int, dict[int, BlockStats]]]]] = defaultdict(list)
     for image in images:
         iso = iso_key(image.camera.get("iso"))
         if iso is None:
             problems.append(f"{image.path}: no ISO in its metadata; left out")
             continue
-        stats = {b: image_block_stats(image, b) for b in sizes}
+        stats = {b: image_block_stats(image, b, partners.get(image.path)) for b in sizes}
         if not any(s.smooth().any() for by_size in stats.values() for s in by_size.values()):
             problems.append(no_smooth_blocks_problem(image, stats[block]))
             continue
@@ -194,13 +227,23 @@ def iso_noise_curves(images: Iterable[RawImage], *, block: int = 8, min_blocks: 
     out: dict[float, IsoCurves] = {}
     for iso in sorted(groups):
         members = groups[iso]
+        if any(m[0].path in partners for m in members):
+            members = [m for m in members if m[0].path in partners]
+        if len({m[0].photosites for m in members}) > 1:
+            problems.append(f"ISO {iso:g}: its files average different numbers of photosites "
+                            f"a value; left out")
+            continue
         lo = min(-m[0].black_level / m[0].span for m in members)
         entry = IsoCurves(iso=iso, files=[m[0].path for m in members],
-                          span=float(np.mean([m[0].span for m in members])))
+                          span=float(np.mean([m[0].span for m in members])),
+                          photosites=members[0][0].photosites,
+                          photosite_span=members[0][0].photosite_span,
+                          paired_files=sum(m[0].path in partners for m in members))
         for c, letter in enumerate(CHANNELS):
             pooled = {b: BlockStats.concatenate([m[1][b][c] for m in members]) for b in sizes}
+            # Paired frames share PRNU and texture, which cancel: no P x^2 to absorb.
             channel_curve(entry, letter, pooled, lo=lo, files=len(members),
-                          min_blocks=min_blocks, quadratic=quadratic)
+                          min_blocks=min_blocks, quadratic=quadratic and not entry.paired_files)
         problems += entry.problems
         out[iso] = entry
     return out, problems
@@ -219,7 +262,8 @@ class FittedValue:
 def fit_gain(curves: Mapping[float, IsoCurves], iso_base: float, channel: str = "G"
              ) -> FittedValue | None:
     """``K_base`` (DN/e- at ``iso_base``) from ``K(ISO) = S (W - B)``, proportional to ISO."""
-    rows = [(iso, c.curves[channel].S * c.span, c.curves[channel].blocks, len(c.files))
+    rows = [(iso, c.curves[channel].S * c.photosite_gain_factor(channel), c.curves[channel].blocks,
+             len(c.files))
             for iso, c in curves.items() if channel in c.curves and c.curves[channel].S > 0]
     if not rows:
         return None
@@ -243,7 +287,10 @@ def fit_read_noise(curves: Mapping[float, IsoCurves], gain_base: float, iso_base
         if channel not in c.curves or not o_pinned(c.curves[channel]):
             continue
         k = gain_base * iso / iso_base
-        dark_dn2 = c.curves[channel].O * c.span ** 2 - QUANTISATION_VARIANCE_DN2
+        n = c.photosites[CHANNELS.index(channel)]
+        storage = 1.0 / (12.0 * c.span ** 2) if n > 1 else 0.0  # the mean's storage rounding
+        dark_dn2 = (c.curves[channel].O - storage) * n * (c.photosite_span or c.span) ** 2 \
+            - QUANTISATION_VARIANCE_DN2
         rows.append((iso, k, max(dark_dn2, 0.0), len(c.files)))
     if not rows:
         return None
