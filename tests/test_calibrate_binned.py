@@ -65,3 +65,29 @@ def test_frames_pair_by_scene_nearest_gain_and_noisiest_selector():
     assert (pairs["a6400"].partner.path, pairs["a6400"].selector.path) == ("a400", "a1600")
     assert "b400" not in pairs and "c800" not in pairs  # another brightness; no scene
     assert any("b400" in p and "same brightness" in p for p in problems)
+
+
+def test_synth_meta_gives_photosites_and_scene(tmp_path):
+    """A synth DNG's meta file gives its photosite counts, the ADC span and its render; a
+    broken meta file is named in one sentence; another dataset's meta changes nothing."""
+    import json
+
+    from synth.analysis.calibration.frames import apply_synth_meta
+
+    (tmp_path / "raw").mkdir()
+    (tmp_path / "meta").mkdir()
+    meta = {"source": "synth", "seed": 5, "render_seed": 9,
+            "sensor": {"photosites": {"counts_rgb": [58, 116, 58]}},
+            "raw_storage": {"white_level_dn": 4025.0, "black_level_dn": 0.0}}
+    (tmp_path / "meta" / "a.json").write_text(json.dumps(meta))
+    image = frame(str(tmp_path / "raw" / "a.dng"), 400, None)
+    assert apply_synth_meta(image) is None
+    assert image.photosites == (58, 116, 58) and image.photosite_span == 4025.0
+    assert image.scene_key.startswith("5:9:")
+    (tmp_path / "meta" / "b.json").write_text("{not json")
+    broken = frame(str(tmp_path / "raw" / "b.dng"), 400, None)
+    message = apply_synth_meta(broken)
+    assert "b.json" in message and broken.photosites == (1, 1, 1)
+    (tmp_path / "meta" / "c.json").write_text(json.dumps({"source": "pascalraw"}))
+    other = frame(str(tmp_path / "raw" / "c.dng"), 400, None)
+    assert apply_synth_meta(other) is None and other.photosites == (1, 1, 1)

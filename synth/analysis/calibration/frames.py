@@ -42,12 +42,15 @@ def synth_meta_path(raw_path: str) -> Path | None:
 
 def apply_synth_meta(image: RawImage) -> str | None:
     """Fill ``photosites``, ``photosite_span`` and ``scene_key`` of ``image`` from its synth
-    meta file where it has one. Returns a sentence when the meta file is unusable."""
+    meta file where it has one (``"source": "synth"``). Returns a sentence when the meta
+    file is unusable."""
     meta_path = synth_meta_path(image.path)
     if meta_path is None:
         return None
     try:
         meta = json.loads(meta_path.read_text())
+        if not isinstance(meta, dict) or meta.get("source") != "synth":
+            return None  # another canonical dataset's meta (e.g. PASCAL RAW): a camera's raw
         counts = tuple(int(v) for v in meta["sensor"]["photosites"]["counts_rgb"])
         storage = meta.get("raw_storage") or {}
         white_dn = float(storage.get("white_level_dn", image.white_level))
