@@ -143,3 +143,28 @@ def test_captures_per_scene_ids_splits_resume(tmp_path):
     one = generate_dataset(build_job(width=32, height=24, spp=2, seed=5), tmp_path / "one", 2,
                            renderer=StandInRenderer(), progress=False)
     assert one["manifest"]["ids"] == ["000000", "000001"]
+
+
+@pytest.mark.parametrize("black", [0, 150])
+def test_dark_sites_fast_path_gives_the_same_bits(d3200, black, monkeypatch):
+    """The Poisson mixture of dark sites skips the top clip's special functions where they
+    are exactly 1 and 0 in float64 (issue 24): the moments must be bit-identical to the
+    full expression, and the fast path must be taken."""
+    import synth.sensor.photosites as ph
+
+    _, digitiser = d3200
+    d = digitiser(black)
+    rng = np.random.default_rng(7)
+    mu = np.concatenate([rng.uniform(0.0, 12.0, 400), rng.uniform(12.0, 5e4, 100)])
+    offset = rng.normal(0.0, 3.0, mu.size)
+    calls = []
+    real_ndtr = ph._ndtr
+    monkeypatch.setattr(ph, "_ndtr", lambda x: calls.append(1) or real_ndtr(x))
+    fast = photosite_moments(mu, offset, d)
+    fast_calls = len(calls)
+    monkeypatch.setattr(ph, "TOP_CLIP_OUT_OF_REACH_SD", float("inf"))
+    calls.clear()
+    full = photosite_moments(mu, offset, d)
+    assert fast_calls < len(calls)
+    for a, b in zip(fast, full):
+        assert a.tobytes() == b.tobytes()

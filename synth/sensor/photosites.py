@@ -67,6 +67,9 @@ CENSORED_BAND_SD = 5.0
 #: The moment path needs a full well to read white for sure: its DN this many noise standard
 #: deviations above the ADC's clip (else every photosite is simulated).
 WELL_MARGIN_SD = 8.0
+#: Beyond this many standard deviations below the top clip, the normal CDF is exactly 1.0 and
+#: the density exactly 0.0 in float64 (``exp(-800)`` underflows to 0; ``ndtr(8.3)`` is 1.0).
+TOP_CLIP_OUT_OF_REACH_SD = 40.0
 #: PASCAL RAW's 10x down-sampling: R, G, B photosites per output site (see PAPER.md).
 PASCALRAW_PHOTOSITES = (25, 50, 25)
 MODELS = ("area", "single")
@@ -217,6 +220,8 @@ def _clipped_moments(m: np.ndarray, s: float, high: float) -> tuple[np.ndarray, 
     """``E[q]``, ``E[q^2]`` of ``q = clip(round(X), 0, high)``, ``X ~ N(m, s^2)``, ``s >= 0.5``."""
     lo, hi = 0.5, high - 0.5
     a, b = (lo - m) / s, (hi - m) / s
+    if np.min(b) > TOP_CLIP_OUT_OF_REACH_SD:
+        return _clipped_moments_low(m, s, high, a)
     pa, pb = _ndtr(a), _ndtr(b)
     fa, fb = np.exp(-0.5 * a * a), np.exp(-0.5 * b * b)
     fa, fb = fa / math.sqrt(2 * math.pi), fb / math.sqrt(2 * math.pi)
@@ -227,6 +232,27 @@ def _clipped_moments(m: np.ndarray, s: float, high: float) -> tuple[np.ndarray, 
     e1 = e1 + (fa - fb) / (12.0 * s)
     e2 = e2 + z / 12.0 + (lo * fa - hi * fb) / (6.0 * s)
     top = 1.0 - pb
+    return e1 + high * top, e2 + high * high * top
+
+
+def _clipped_moments_low(m: np.ndarray, s: float, high: float, a: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_clipped_moments` where every ``X`` lies more than
+    :data:`TOP_CLIP_OUT_OF_REACH_SD` standard deviations below the top clip (``a``: the
+    standard score of the bottom clip). There ``Phi(b)`` is exactly 1.0 and ``phi(b)``
+    exactly 0.0 in float64, so the same expressions with those constants folded in give the
+    same bits (``x - 0.0 == x``) for half the special-function calls: the dark sites'
+    Poisson mixture is most of the sensor model's time."""
+    lo = 0.5
+    pa = _ndtr(a)
+    fa = np.exp(-0.5 * a * a)
+    fa = fa / math.sqrt(2 * math.pi)
+    z = 1.0 - pa
+    e1 = m * z + s * fa
+    e2 = (m * m + s * s) * z + 2 * m * s * fa + s * s * (a * fa)
+    e1 = e1 + fa / (12.0 * s)
+    e2 = e2 + z / 12.0 + (lo * fa) / (6.0 * s)
+    top = 0.0  # 1.0 - Phi(b)
     return e1 + high * top, e2 + high * high * top
 
 
