@@ -60,11 +60,13 @@ sys.path.insert(0, str(ROOT))
 
 #: Named settings for ``--compare``: overrides of the scene config's ``render`` section
 #: (``render``), of the job (``job``) and renderer arguments that are no config keys
-#: (``renderer``: Mitsuba's sampler). ``today`` is the benchmark as committed before
-#: issue 24.
+#: (``renderer``: Mitsuba's sampler, the denoiser's ``cleanAux``, the guides' samples).
+#: ``today`` is the benchmark as committed before issue 24 (``old_sensor``: the sensor
+#: model without the dark sites' fast path, same bytes, see ``synth.sensor.photosites``).
 SETTINGS: dict[str, dict] = {
     "today": {"render": {"russian_roulette_depth": 5, "measure_denoised_noise": True},
-              "even_split": True},
+              "even_split": True, "old_sensor": True},
+    "new-old-sensor": {"render": {}, "old_sensor": True},
     "no-floor": {"render": {"russian_roulette_depth": 5, "measure_denoised_noise": False}},
     "new": {"render": {}},  # the committed defaults
     # --workers before issue 24: every scene in a worker process made its own renderer
@@ -73,6 +75,12 @@ SETTINGS: dict[str, dict] = {
     "indep-16": {"render": {}, "job": {"spp": 16}},
     "indep-16-depth-4": {"render": {"max_depth": 4}, "job": {"spp": 16}},
     "indep-16-depth-3": {"render": {"max_depth": 3}, "job": {"spp": 16}},
+    # the denoiser takes the guides as clean (OIDN cleanAux), guides of 8 or 32 samples
+    "indep-16-cleanaux": {"render": {}, "renderer": {"denoiser_clean_aux": True},
+                          "job": {"spp": 16}},
+    "indep-16-cleanaux-g32": {"render": {},
+                              "renderer": {"denoiser_clean_aux": True, "guide_spp": 32},
+                              "job": {"spp": 16}},
     "mj-16": {"render": {}, "renderer": {"sampler": "multijitter"}, "job": {"spp": 16}},
     "depth-3": {"render": {"max_depth": 3}},
     "depth-4": {"render": {"max_depth": 4}},
@@ -401,6 +409,10 @@ def one_setting(args) -> int:
     spec = SETTINGS[args.setting]
     if spec.get("even_split"):
         synth.render.renderer.plan_subframes = even_split_plan
+    if spec.get("old_sensor"):  # the dark sites' fast path never taken: the old code path
+        import synth.sensor.photosites
+
+        synth.sensor.photosites.TOP_CLIP_OUT_OF_REACH_SD = float("inf")
     render = dict(spec.get("render", {}))
     if args.floors:  # measure the denoised noise floor (as bench_render.py does)
         render["measure_denoised_noise"] = True

@@ -121,13 +121,16 @@ class Renderer(MitsubaTemplates, RenderBackend):
     Keeps the loaded Mitsuba module, shared BSDFs, integrators and one scene template per
     image size; re-rendering the same scene (for instance with new camera settings from
     :meth:`synth.scene.Scene.with_camera`) only updates the sensor. ``render_calls``
-    counts :meth:`render` calls.
+    counts :meth:`render` calls. ``denoiser_clean_aux``: Open Image Denoise's ``cleanAux``
+    (guides taken as noise-free; off: the committed default); ``guide_spp``: samples per
+    pixel of the albedo / normal pass (issue 24 measures both; not config keys).
     """
 
     def __init__(self, variant_choice=None, *, max_depth: int = 5, denoise: bool = True,
                  measure_denoised_noise: bool = True, max_subframes: int = 16,
                  subframe_blur_px: float = 1.0, labels: Mapping | None = None,
-                 keep_aovs: bool = False, rr_depth: int = 5, sampler: str = "independent"):
+                 keep_aovs: bool = False, rr_depth: int = 5, sampler: str = "independent",
+                 denoiser_clean_aux: bool = False, guide_spp: int = AUX_SPP):
         from .llvm_target import apply_env_target
         from .variant import load_mitsuba
 
@@ -146,6 +149,8 @@ class Renderer(MitsubaTemplates, RenderBackend):
         self.subframe_blur_px = float(subframe_blur_px)
         self.denoise = bool(denoise)
         self.measure_denoised_noise = bool(measure_denoised_noise)
+        self.denoiser_clean_aux = bool(denoiser_clean_aux)
+        self.guide_spp = _check_int("render.guide_spp", guide_spp, 1, 1024)
         lab = dict(labels or {})
         self.label_args = {
             "drop_below_frame_fraction": float(lab.get("drop_below_frame_fraction", 0.0002)),
@@ -404,7 +409,7 @@ class Renderer(MitsubaTemplates, RenderBackend):
         if self.denoise:
             albedo, normal = denoiser_guides(aux)
             radiance = denoise(radiance, albedo, normal, halves, geometry, n_parts, noise,
-                               self.measure_denoised_noise)
+                               self.measure_denoised_noise, self.denoiser_clean_aux)
         seconds_denoise = time.perf_counter() - t0 if self.denoise else 0.0
         t_labels = time.perf_counter()
         labels = labelmod.compute_labels(instances, scene, t.meshes, **self.label_args)
@@ -429,7 +434,8 @@ class Renderer(MitsubaTemplates, RenderBackend):
             **({"textures": t.atlas_stats} if t.atlas_stats else {}),
             "denoised": self.denoise,
             "denoiser": ("Intel Open Image Denoise (pyoidn) RT filter, hdr, albedo + normal "
-                         f"guides ({passes['aux_spp'] * k} spp)") if self.denoise else None,
+                         f"guides ({passes['aux_spp'] * k} spp)"
+                         + (", cleanAux" if self.denoiser_clean_aux else "")) if self.denoise else None,
             "significant_bits": SIGNIFICANT_BITS,
             "noise_floor": noise,
             "nonfinite_pixels": nonfinite,
@@ -463,7 +469,7 @@ class Renderer(MitsubaTemplates, RenderBackend):
         acc = [np.zeros((height, width, 3), np.float64) for _ in range(parts)]
         aux = np.zeros((height, width, 6), np.float64)
         out = {"colour": acc, "aux": aux, "calls": 0, "seconds": 0.0,
-               "aux_spp": max(1, math.ceil(AUX_SPP / k))}
+               "aux_spp": max(1, math.ceil(self.guide_spp / k))}
 
         def run(scene_, sensor, integrator, n, s):
             """The mean of ``n`` samples per pixel (float64), in power-of-two chunks."""

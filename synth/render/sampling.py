@@ -147,16 +147,18 @@ def raw_noise(acc: list, geometry: np.ndarray, n_parts: list, spp: int
 
 def denoise(radiance: np.ndarray, albedo: np.ndarray, normal: np.ndarray,
             halves: tuple | None, geometry: np.ndarray, n_parts: list, noise: dict,
-            measure_parts: bool = True) -> np.ndarray:
+            measure_parts: bool = True, clean_aux: bool = False) -> np.ndarray:
     """The denoised radiance (H x W x 3 float32, finite, >= 0), guided by the ``albedo``
     and ``normal`` AOVs; with ``measure_parts`` (and two parts in ``halves``) also
-    records the denoised noise floor in ``noise``."""
+    records the denoised noise floor in ``noise``. ``clean_aux``: Open Image Denoise's
+    ``cleanAux`` (the guides are taken as noise-free: not prefiltered, followed closely)."""
     import pyoidn
 
-    den = pyoidn.denoise(radiance, albedo, normal, hdr=True, quality="high")
+    den = pyoidn.denoise(radiance, albedo, normal, hdr=True, quality="high",
+                         clean_aux=clean_aux)
     if halves is not None and measure_parts:
         da, db = (pyoidn.denoise(np.maximum(x, 0.0), albedo, normal, hdr=True,
-                                 quality="high") for x in halves)
+                                 quality="high", clean_aux=clean_aux) for x in halves)
         half = noise_floor(da, db, geometry, n_parts[0], n_parts[1])
         noise["denoised_parts"] = half
         # The denoised parts have about spp/2 samples each; with residual noise
