@@ -26,9 +26,12 @@ preset: 9 runs x (12 x 3.7 min + 0.5 min) = about 7.5 h of one core, 3.8 h with 
 
 ``cpu-small``'s augmentation is copy-paste of masked objects (on half the images) and the
 phase-preserving flip. Of the levers measured alone on the benchmark (issue 21,
-``results/generalisation/``, raw seed 0, 1920 steps), copy-paste was the one that raised the
-unseen-scene numbers (mAP@0.5 0.319 -> 0.343, mAP@[.5:.95] 0.120 -> 0.151, the AR0132
-capture of the test scenes 0.291 -> 0.332) and cut the train/test gap (0.539 -> 0.431);
+``results/generalisation/``, raw, 1920 steps), copy-paste was the one that raised the
+unseen-scene numbers in seed 0 (mAP@0.5 0.319 -> 0.343, mAP@[.5:.95] 0.120 -> 0.151, the
+AR0132 capture of the test scenes 0.291 -> 0.332) and cut the train/test gap (0.539 ->
+0.431); over seeds 0-2 its mAP@0.5 is 0.322 +- 0.019 (flip alone in Table I: 0.312 +-
+0.006, inside the spread), its gap 0.444 +- 0.012 and every seed gains at mAP@0.75 and
+@[.5:.95];
 large-scale jitter ends the memorising but underfits at this budget, and re-exposure moved
 the test number by less than the seed spread. Datasets without instance masks (format
 version 1, PASCAL RAW) train with the flip alone, and the run says so. Table I's committed

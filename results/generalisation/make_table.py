@@ -3,6 +3,9 @@
 Usage (from the repository root):
     python results/generalisation/make_table.py NAME=RUN_DIR [NAME=RUN_DIR ...]
 
+An argument ``mean:LABEL=NAME|NAME|...`` adds a row of the means over those (already named)
+runs, and ``table.md`` gives their spread (sample standard deviation) beside each mean.
+
 Each RUN_DIR is a finished `detector train` folder that also holds `eval-train/metrics.json`
 and `eval-test/metrics.json` (`detector evaluate --checkpoint RUN/last.pt --data
 datasets/bench#train|#test --out RUN/eval-train|eval-test`), and optionally
@@ -48,6 +51,33 @@ def row(name: str, run: Path) -> dict:
     }
 
 
+NUMERIC = [c for c in COLUMNS if c not in ("lever", "run")]
+
+
+def mean_row(label: str, members: list[dict]) -> dict:
+    """The mean of each number over ``members`` (runs of one recipe, other seeds), and its
+    sample standard deviation under ``sd``; a column some member lacks stays empty."""
+    from statistics import mean, stdev
+
+    out, spread = {"lever": label, "run": "mean of " + ", ".join(m["lever"] for m in members)}, {}
+    for c in NUMERIC:
+        values = [m[c] for m in members]
+        if any(v == "" for v in values):
+            out[c] = ""
+            continue
+        out[c] = mean(values)
+        spread[c] = stdev(values) if len(values) > 1 else 0.0
+    out["sd"] = spread
+    return out
+
+
+def cell(r: dict, key: str) -> str:
+    if r[key] == "":
+        return ""
+    sd = r.get("sd", {}).get(key)
+    return f"{r[key]:.3f}" + (f" ± {sd:.3f}" if sd is not None else "")
+
+
 def fmt(v) -> str:
     return f"{v:.4f}" if isinstance(v, float) else str(v)
 
@@ -55,26 +85,30 @@ def fmt(v) -> str:
 def main(argv: list[str]) -> int:
     rows = []
     for spec in argv:
-        name, _, path = spec.partition("=")
-        rows.append(row(name, Path(path)))
+        name, _, value = spec.partition("=")
+        if name.startswith("mean:"):
+            named = {r["lever"]: r for r in rows}
+            rows.append(mean_row(name[len("mean:"):], [named[n] for n in value.split("|")]))
+        else:
+            rows.append(row(name, Path(value)))
     out = Path(__file__).resolve().parent
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
     w.writeheader()
     for r in rows:
-        w.writerow({k: fmt(v) for k, v in r.items()})
+        w.writerow({k: fmt(v) for k, v in r.items() if k != "sd"})
     (out / "table.csv").write_text(buf.getvalue())
     head = ["lever", "test mAP@0.5", "@0.75", "@[.5:.95]", "train mAP@0.5", "gap",
             "AR0132 test mAP@0.5", "minutes", "car / person / bicycle", "EMA test mAP@0.5"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         lines.append("| " + " | ".join([
-            r["lever"], *(f"{r[k]:.3f}" for k in ("test_map_50", "test_map_75", "test_map",
-                                                  "train_map_50", "gap")),
-            f"{r['other_sensor_test_map_50']:.3f}" if r["other_sensor_test_map_50"] != "" else "",
+            r["lever"], *(cell(r, k) for k in ("test_map_50", "test_map_75", "test_map",
+                                               "train_map_50", "gap",
+                                               "other_sensor_test_map_50")),
             f"{r['train_minutes']:.1f}",
             " / ".join(f"{r[f'test_{c}_map_50']:.3f}" for c in ("car", "person", "bicycle")),
-            f"{r['ema_test_map_50']:.3f}" if r["ema_test_map_50"] != "" else ""]) + " |")
+            cell(r, "ema_test_map_50")]) + " |")
     (out / "table.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
