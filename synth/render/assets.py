@@ -40,6 +40,7 @@ from .primitives import (  # noqa: F401  (re-exported: the builders' toolkit)
     quad,
     quads_to_tris,
     rot_x,
+    rot_z,
     rot_y,
     segment_box,
     signed_volume,
@@ -442,6 +443,9 @@ def build_building(p: Mapping) -> dict[str, Mesh]:
     w, d, h = p["width_m"], p["depth_m"], p["height_m"]
     mb.add("facade", box((0.0, h / 2, 0.0), (w, h, d)))
     mb.add("roof", box((0.0, h + 0.1, 0.0), (w + 0.2, 0.2, d + 0.2)))
+    plinth_m = p.get("plinth_m", 0.0)  # on a sloped street (synth.scene.terrain)
+    if plinth_m > 0.0:
+        mb.add("plinth", box((0.0, -plinth_m / 2, 0.0), (w, plinth_m, d)))
     fh = p["floor_height_m"]
     bay = p["bay_m"]
     wf, hf = p["window_frac"]
@@ -517,11 +521,21 @@ def object_parts(obj) -> dict[str, Mesh]:
     return builder(obj.params)
 
 
+def pose_rotation(pose) -> np.ndarray:
+    """The world rotation (3 x 3) of a :class:`synth.scene.Pose`: its heading, its nose-up
+    pitch about the object's local ``x`` and its roll (left side up) about its local ``z``
+    (a vehicle on a sloped street): ``rot_y(yaw) @ rot_x(-pitch) @ rot_z(roll)``."""
+    if not pose.pitch_deg and not pose.roll_deg:
+        return rot_y(pose.yaw_deg)
+    return rot_y(pose.yaw_deg) @ rot_x(-pose.pitch_deg) @ rot_z(pose.roll_deg)
+
+
 def place(obj, v: np.ndarray, time_s: float = 0.0) -> np.ndarray:
     """Local-frame vertices (N x 3) of ``obj`` in the world at ``time_s`` after
-    mid-exposure: its heading, its position, and its velocity (rigid translation)."""
+    mid-exposure: its heading and pitch, its position, and its velocity (rigid
+    translation)."""
     t = np.asarray(obj.pose.position_m, np.float64) + time_s * np.asarray(obj.velocity_m_s)
-    return v @ rot_y(obj.pose.yaw_deg).T + t
+    return v @ pose_rotation(obj.pose).T + t
 
 
 def object_mesh(obj, time_s: float = 0.0) -> dict[str, Mesh]:

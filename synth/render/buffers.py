@@ -196,7 +196,8 @@ def sky_map(lighting) -> tuple[np.ndarray, float]:
     if lighting.sky_illuminance_lux > 0:
         bm = skymod.sky_bitmap(lighting.sky_model, lighting.sun_elevation_deg,
                                lighting.sun_azimuth_deg, lighting.sky_illuminance_lux,
-                               height=SKY_TEXELS[0], width=SKY_TEXELS[1])
+                               height=SKY_TEXELS[0], width=SKY_TEXELS[1],
+                               clouds=lighting.clouds)
         below = skymod.latlong_directions(*SKY_TEXELS)[..., 1] <= 0
         bm[below] = 0.12 * lighting.illuminance_lux / math.pi / K_LUMINANCE  # lit ground
         sky_w = lighting.sky_illuminance_lux

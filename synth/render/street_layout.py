@@ -112,8 +112,20 @@ def layout_street_mesh(street) -> dict[str, Mesh]:
     return mb.build()
 
 
+def slope_vertices(street, v: np.ndarray) -> np.ndarray:
+    """Flat street vertices (N x 3) on the street's slope: ``y + grade * z``
+    (:mod:`synth.scene.terrain`; unchanged, the same array, on a flat street)."""
+    grade = float(street.layout.get("grade", 0.0)) if street.layout else 0.0
+    if grade == 0.0:
+        return v
+    out = np.array(v, dtype=np.float64)
+    out[:, 1] += grade * out[:, 2]
+    return out
+
+
 def street_mesh(street) -> dict[str, Mesh]:
     """World-space meshes of the street's road, markings, curbs, sidewalks and ground:
     :func:`layout_street_mesh` when the street has a layout, else the straight street of
-    :func:`synth.render.assets.straight_street_mesh`."""
-    return layout_street_mesh(street) if street.layout else straight_street_mesh(street)
+    :func:`synth.render.assets.straight_street_mesh`; on a sloped street's slope."""
+    parts = layout_street_mesh(street) if street.layout else straight_street_mesh(street)
+    return {name: (slope_vertices(street, v), f) for name, (v, f) in parts.items()}

@@ -28,6 +28,7 @@ order, each tile drawn when first requested): the same scene gives the same atla
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -153,6 +154,9 @@ def street_pieces(street, rng: np.random.Generator) -> dict[str, list[Piece]]:
         sidewalk.append(Piece(v, f[keep]))
         sidewalk += _cells(*grid_quads(xa, xb, z0, z1, ch + 0.01, PAVER_CELL_M), pavers)
     out["sidewalk"] = sidewalk
+    for part in ("asphalt", "sidewalk"):  # the others came sloped from street_mesh
+        out[part] = [dataclasses.replace(pc, vertices=street_layout.slope_vertices(street, pc.vertices))
+                     for pc in out[part]]
     return out
 
 
@@ -328,7 +332,8 @@ def object_pieces(obj, rng: np.random.Generator, library: LibraryTextures
         if name not in obj.materials:
             raise ValueError(f"object {obj.id} ({obj.asset}): no material for part {name!r}")
         out[name] = [Piece(assets.place(obj, pc.vertices), pc.faces, pc.st, pc.tile,
-                           None if pc.normals is None else pc.normals @ assets.rot_y(obj.pose.yaw_deg).T)
+                           None if pc.normals is None
+                           else pc.normals @ assets.pose_rotation(obj.pose).T)
                      for pc in pieces]
     return out
 

@@ -37,6 +37,12 @@ OWN_SECTIONS = ("objects", "street", "lighting", "camera", "labels", "render")
 #: furniture and intersections, :mod:`synth.scene.context`) a scene draws nothing more than
 #: it drew before.
 OPTIONAL_SECTIONS = ("assets", "textures", "context")
+#: Subsections of own or optional sections that are validated (and present in the
+#: validated config) only when given: ``context.clouds`` (a cloud layer in the sky,
+#: :mod:`synth.scene.clouds`) and ``context.slope`` (a street that climbs or falls,
+#: :mod:`synth.scene.terrain`). A ``context`` written before them (``datasets/bench-v2.yaml``)
+#: validates to what it did, and draws what it drew.
+OPTIONAL_SUBSECTIONS = ("context.clouds", "context.slope")
 #: Texture atlas sizes (texels per side) a config may ask for (``textures.atlas_size``).
 TEXTURE_ATLAS_SIZES = (256, 512, 1024, 2048)
 #: Object slots a library model can fill (``assets.library_share``): the target classes
@@ -212,6 +218,15 @@ SCHEMA: dict[str, Any] = {
         "parked_row_cars": _ir([3, 6], 1, 20),
         "street_trees_probability": _p(0.6),
         "street_tree_spacing_m": _r([7.0, 12.0], 3.0, 100.0),
+        # Optional subsections (OPTIONAL_SUBSECTIONS): validated only when given.
+        "clouds": {
+            "probability": _p(0.7),
+            "cover": _r([0.15, 0.7], 0.0, 1.0),
+        },
+        "slope": {
+            "probability": _p(0.5),
+            "grade": _r([-0.08, 0.08], -0.15, 0.15),
+        },
     },
     "render": {
         "max_depth": _i(5, 1, 64),
@@ -302,6 +317,8 @@ def _validate_section(schema: dict, user: Any, source: str, prefix: str) -> dict
     for key, spec in schema.items():
         path = f"{prefix}.{key}"
         if isinstance(spec, dict):
+            if path in OPTIONAL_SUBSECTIONS and key not in user:
+                continue
             out[key] = _validate_section(spec, user.get(key), source, path)
         elif key in user:
             out[key] = _check_leaf(spec, user[key], source, path)

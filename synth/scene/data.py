@@ -64,10 +64,15 @@ class Material:
 
 @dataclass(frozen=True)
 class Pose:
-    """Object pose at mid-exposure: ground contact point (m) and heading (deg)."""
+    """Object pose at mid-exposure: ground contact point (m), heading (deg), and the tilt
+    of a vehicle standing on a sloped street (:mod:`synth.scene.terrain`): pitch (deg,
+    nose up) and roll (deg, left side up); a zero pitch or roll is left out of
+    :meth:`Scene.to_dict`."""
 
     position_m: tuple[float, float, float]
     yaw_deg: float = 0.0
+    pitch_deg: float = 0.0
+    roll_deg: float = 0.0
 
     def heading(self) -> np.ndarray:
         a = math.radians(self.yaw_deg)
@@ -137,6 +142,9 @@ class Lighting:
     lamps_on: bool = False
     lamp_illuminance_lux: float | None = None
     spots: tuple[SpotLight, ...] = ()
+    #: A cloud layer in the sky map (``{"seed", "cover"}``, :mod:`synth.scene.clouds`), or
+    #: None: a clear sky (and then left out of :meth:`Scene.to_dict`).
+    clouds: dict | None = None
 
     def __post_init__(self):
         if self.kind not in LIGHTING_KINDS:
@@ -357,6 +365,12 @@ class Scene:
             d.pop("textures", None)
         if not d["street"]["layout"]:
             del d["street"]["layout"]
+        if d["lighting"].get("clouds") is None:
+            d["lighting"].pop("clouds", None)
+        for o in d["objects"]:
+            for tilt in ("pitch_deg", "roll_deg"):
+                if not o["pose"].get(tilt):
+                    o["pose"].pop(tilt, None)
         return d
 
     @classmethod
@@ -426,7 +440,9 @@ def _scene_from_dict(d: Mapping) -> Scene:
     for o in d["objects"]:
         objs.append(SceneObject(
             id=int(o["id"]), cls=o["cls"], asset=o["asset"],
-            pose=Pose(_t3(o["pose"]["position_m"]), float(o["pose"]["yaw_deg"])),
+            pose=Pose(_t3(o["pose"]["position_m"]), float(o["pose"]["yaw_deg"]),
+                      float(o["pose"].get("pitch_deg", 0.0)),
+                      float(o["pose"].get("roll_deg", 0.0))),
             velocity_m_s=_t3(o["velocity_m_s"]),
             params=_jsonable(o.get("params", {})),
             materials={k: _material_from(m) for k, m in o.get("materials", {}).items()},
@@ -458,6 +474,8 @@ def _scene_from_dict(d: Mapping) -> Scene:
         lamp_illuminance_lux=(None if lt.get("lamp_illuminance_lux") is None
                               else float(lt["lamp_illuminance_lux"])),
         spots=spots,
+        clouds=None if lt.get("clouds") is None else {
+            "seed": int(lt["clouds"]["seed"]), "cover": float(lt["clouds"]["cover"])},
     )
     c = dict(d["camera"])
     for k in ("position_m", "look_at_m", "up"):

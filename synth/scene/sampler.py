@@ -7,7 +7,10 @@ distractors, buildings), the focus distance and last, when the config's ``textur
 enabled, the seed of the scene's texture tiles. A config with a ``context`` section
 (:mod:`synth.scene.context`) draws the street's layout after the camera and places the
 street furniture, parked rows and bike racks before the cars; without it nothing of that
-is drawn. Same config + same seed gives the
+is drawn. Its optional ``clouds`` and ``slope`` subsections draw after everything else
+(the sky's cloud layer, :mod:`synth.scene.clouds`; the street's grade, which lifts the
+flat scene onto the slope, :mod:`synth.scene.terrain`), so a cloudy or sloped scene is
+its clear, flat scene with clouds or on a slope. Same config + same seed gives the
 same scene (and, through the renderer, the same bytes). Changing the order of any draw
 changes the scenes of every dataset ``synth generate`` makes.
 
@@ -33,10 +36,12 @@ from ..units import radiance_from_luminance
 from . import sky as skymod
 from .builder import SceneBuilder, velocity_m_s
 from .config import library_requested
+from .clouds import sample_clouds
 from .context import add_context, crossing_sampler, sample_layout, surface_y
 from .data import CameraSpec, Lighting, Material, Pose, Scene, SceneObject, SpotLight, Street
 from .distractors import add_buildings, add_sidewalk_distractors, add_street_lamps
 from .mix import ModelSource, model_params
+from .terrain import apply_slope, sample_grade
 from .objects import (
     bicycle_materials,
     car_materials,
@@ -463,7 +468,15 @@ def sample_scene(config: Mapping, rng: np.random.Generator, *, seed: int | None 
         textures = {"atlas_size": int(config["textures"]["atlas_size"]),
                     "seed": int(rng.integers(0, 2**31 - 1))}
 
+    objects, spots = tuple(build.objects), tuple(build.spots)
+    clouds = None  # then the sky's clouds and the street's slope (context subsections)
+    if context_cfg is not None and "clouds" in context_cfg:
+        clouds = sample_clouds(rng, context_cfg["clouds"])
+    if context_cfg is not None and "slope" in context_cfg:
+        grade = sample_grade(rng, context_cfg["slope"])
+        if grade is not None:
+            objects, spots, camera, street = apply_slope(objects, spots, camera, street, grade)
     lighting = Lighting(lamps_on=bool(lamps_on), lamp_illuminance_lux=lamp_lux,
-                        spots=tuple(build.spots), **sun_and_sky)
-    return Scene(objects=tuple(build.objects), street=street, lighting=lighting, camera=camera,
+                        spots=spots, clouds=clouds, **sun_and_sky)
+    return Scene(objects=objects, street=street, lighting=lighting, camera=camera,
                  seed=int(seed), textures=textures)

@@ -30,9 +30,11 @@ True
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
+from .clouds import cloudy_relative_sky
 from ..units import K_LUMINANCE, REC709_LUMA, luminance_cd_m2
 
 # Mean extraterrestrial solar spectral irradiance per band (W m^-2 nm^-1), R G B
@@ -200,13 +202,16 @@ def sky_bitmap(
     ground_albedo: float = 0.12,
     height: int = 64,
     width: int = 128,
+    clouds: Mapping | None = None,
 ) -> np.ndarray:
     """Lat-long radiance bitmap (H x W x 3 float32, RADIANCE_UNIT) of a sky.
 
     ``kind``: ``"clear"``, ``"overcast"`` or ``"night"``. The sky is scaled so that the
     illuminance it alone puts on a horizontal plane equals ``horizontal_illuminance_lux_``
     (exactly, for this bitmap). The lower hemisphere holds a dim ground of the given
-    albedo (it is hidden by the street's ground plane in practice).
+    albedo (it is hidden by the street's ground plane in practice). ``clouds``
+    (``{"seed", "cover"}``, :mod:`synth.scene.clouds`) adds a cloud layer before the
+    scaling, so a cloudy sky has the same horizontal illuminance.
 
     >>> bm = sky_bitmap("clear", 45.0, 30.0, 12000.0)
     >>> round(horizontal_illuminance_of_latlong(bm))
@@ -222,6 +227,8 @@ def sky_bitmap(
     else:
         rel = cie_relative_luminance(dirs, sun_dir, "overcast" if kind == "overcast" else "clear")
     rgb = rel[..., None] * sky_chroma(dirs, sun_dir, kind)
+    if clouds is not None:
+        rgb = cloudy_relative_sky(kind, rgb, dirs, sun_dir, clouds)
     e_unit = horizontal_illuminance_of_latlong(rgb.astype(np.float64))
     scale = horizontal_illuminance_lux_ / max(e_unit, 1e-30)
     rgb = rgb * scale
