@@ -70,10 +70,10 @@ DEMO_GEN ?= --n 16 --captures-per-scene 2 --width 300 --height 200 --spp 16 --se
 DEMO_TRAIN ?= --model raw-cam --preset cpu-small --epochs 4 --warmup-iters 8 --seed 0 \
 	--device auto
 
-# With the asset library installed, scenes with library models (scenes/street-library.yaml);
-# without it, the procedural default (scenes/street.yaml).
-DEMO_CONFIG = $$($(VENV)/bin/synth assets status | grep -q '^library' && \
-	echo --config scenes/street-library.yaml)
+# Without --config, synth render / generate use scenes/street-library.yaml (library models,
+# textures, street context, clouds, slopes) when the asset library is installed, else the
+# procedural scenes/street.yaml (and say so in one line); `synth doctor` says which.
+DEMO_CONFIG ?=
 
 demo: setup
 	$(VENV)/bin/synth doctor

@@ -26,6 +26,7 @@ def sweep_raw_files(out: Path, photosites: str) -> list[Path]:
                      "--base-iso", "1600", "--scenes", str(SCENES), "--seed", str(SEED),
                      "--width", str(WIDTH), "--height", str(HEIGHT), "--spp", str(SPP),
                      "--photosites-averaged", photosites, "--no-rgb", "--quiet",
+                     "--config", str(Path(__file__).resolve().parents[1] / "scenes" / "street.yaml"),
                      "--out", str(out)])
     assert rc == 0
     paths = sorted(out.glob("iso=*/raw/*.dng"))

@@ -28,8 +28,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 N = 3
+#: Procedural scenes (scenes/street.yaml), named: without --config an installed asset
+#: library would choose scenes/street-library.yaml.
 SETTINGS = ["--n", str(N), "--width", "96", "--height", "64", "--spp", "50", "--seed", "12",
-            "--quiet"]
+            "--config", str(ROOT / "scenes" / "street.yaml"), "--quiet"]
 
 
 def generate(out: Path, cache: Path, *extra: str) -> subprocess.CompletedProcess:

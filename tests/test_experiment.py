@@ -82,7 +82,7 @@ def sweep(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("sweep") / "iso-sweep"
     rc = main(["sweep", "--param", "iso", "--values", "100,1600", "--scenes", "3", "--out",
                str(out), "--width", "64", "--height", "48", "--spp", "2", "--seed", "5",
-               "--quiet"])
+               "--config", str(ROOT / "scenes" / "street.yaml"), "--quiet"])
     assert rc == 0
     return out
 

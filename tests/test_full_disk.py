@@ -164,7 +164,8 @@ def test_a_second_generate_on_the_same_folder_is_refused(tmp_path, capsys):
     try:
         assert holder.stdout.readline().strip() == "held"
         rc = main(["generate", "--n", "2", "--out", str(out), "--width", "32", "--height", "24",
-                   "--spp", "2", "--quiet"])
+                   "--spp", "2", "--quiet", "--config",
+                   str(Path(__file__).resolve().parents[1] / "scenes" / "street.yaml")])
         err = capsys.readouterr().err
         assert rc == 2 and "another run holds this folder" in err and "Traceback" not in err
         assert not (out / "raw").exists()  # nothing rendered

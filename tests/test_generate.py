@@ -27,7 +27,9 @@ from synth.dataset.sweep import SweepSpec, sweep
 from synth.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = ["--width", "32", "--height", "24", "--spp", "2", "--seed", "5", "--quiet"]
+#: Procedural scenes, named (without --config an installed library picks street-library.yaml).
+PROCEDURAL = ["--config", str(ROOT / "scenes" / "street.yaml")]
+TINY = ["--width", "32", "--height", "24", "--spp", "2", "--seed", "5", "--quiet", *PROCEDURAL]
 N = 2
 
 

@@ -89,6 +89,36 @@ def test_library_config_without_library_object_is_refused():
         sample_scene(validate_config({"assets": {}}), np.random.default_rng(0), seed=0)
 
 
+# --------------------------------------------------------------------------- default
+def test_without_config_the_library_config_is_the_default_when_installed(
+        tmp_path, monkeypatch, capsys):
+    """No library: ``synth generate`` uses scenes/street.yaml (procedural) and says so in one
+    line, and the manifest names it; an installed library makes scenes/street-library.yaml
+    the default (``synth doctor`` says which)."""
+    from synth.commands.doctor import default_scenes_line
+    from synth.commands.generate import config_from_args
+    from synth.dataset.item import build_job
+    from synth.library.scenes import LIBRARY_CONFIG_PATH, default_scene_config
+
+    monkeypatch.chdir(ROOT)
+    empty = tmp_path / "no-library"
+    empty.mkdir()
+    monkeypatch.setenv("RAWSIGHT_ASSETS_DIR", str(empty))
+    assert default_scene_config() == (ROOT / "scenes" / "street.yaml", False)
+    assert "scenes/street.yaml" in default_scenes_line() and "procedural" in default_scenes_line()
+    path = config_from_args(SimpleNamespace(config=None))  # what generate / sweep / render do
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "scenes/street.yaml, procedural" in err[0], err
+    recorded = build_job(config_path=path, width=32, height=24, spp=1).config()
+    assert recorded["scene_config_file"] == "scenes/street.yaml"
+    assert "assets" not in recorded["scene_config"]
+    monkeypatch.undo()  # the real library folder (and working folder) again
+    if not library_status(library_dir(), load_manifest())["current"]:
+        pytest.skip(f"no asset library in {library_dir()}: the library default is not checked")
+    assert default_scene_config() == (LIBRARY_CONFIG_PATH, True)
+    assert default_scenes_line().startswith("scenes/street-library.yaml")
+
+
 # --------------------------------------------------------------------------- refusal
 def test_library_config_refused_without_the_library_before_anything_is_written(
         tmp_path, monkeypatch, capsys):

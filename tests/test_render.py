@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -239,6 +240,7 @@ def test_exr_holds_float32_radiance(default_renders, tmp_path):
 def test_cli_renders_one_scene(tmp_path, capsys):
     out = tmp_path / "render"
     rc = main(["render", "--seed", "3", "--out", str(out), "--width", str(W), "--height", str(H),
+               "--config", str(Path(__file__).resolve().parents[1] / "scenes" / "street.yaml"),
                "--spp", "2"])
     assert rc == 0
     printed = capsys.readouterr().out

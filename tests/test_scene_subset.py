@@ -103,7 +103,8 @@ def test_bad_scene_lists_are_one_sentence(tmp_path, capsys, spec, message):
         scene_subset(spec, 10, 2, 0)
     out = tmp_path / "never"
     assert main(["generate", "--n", "10", "--captures-per-scene", "2", "--scenes", spec,
-                 "--out", str(out), "--width", "32", "--height", "24", "--quiet"]) == 2
+                 "--out", str(out), "--width", "32", "--height", "24", "--quiet",
+                 "--config", str(ROOT / "scenes" / "street.yaml")]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
     assert not out.exists()

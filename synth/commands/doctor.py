@@ -60,7 +60,17 @@ def run(args: argparse.Namespace) -> int:
         pass
     print(f"  cpu threads  {threads}")
     print(f"  assets       {asset_line()}")
+    print(f"  scenes       {default_scenes_line()}")
     return 0
+
+
+def default_scenes_line() -> str:
+    """Which scene config ``synth generate`` / ``render`` use without ``--config``."""
+    from ..library.scenes import default_scene_config, shown_path
+
+    path, library = default_scene_config()
+    what = "library models mixed in" if library else "procedural: no current asset library"
+    return f"{shown_path(path)} without --config ({what})"
 
 
 def asset_line() -> str:

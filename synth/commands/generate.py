@@ -12,8 +12,9 @@ def add_common_arguments(p: argparse.ArgumentParser) -> None:
     """Options shared by ``synth generate`` and ``synth sweep``."""
     p.add_argument("--out", required=True, help="output dataset folder")
     p.add_argument("--config", default=None,
-                   help="scene config YAML (default: scenes/street.yaml); its top-level "
-                        "'exposure' section chooses auto / fixed / sampled exposure")
+                   help="scene config YAML (default: scenes/street-library.yaml when the "
+                        "asset library is installed, else scenes/street.yaml, procedural); its "
+                        "top-level 'exposure' section chooses auto / fixed / sampled exposure")
     p.add_argument("--sensor", default="nikon-d3200",
                    help="sensor profile name in scenes/sensors/ or a profile .yaml path "
                         "(default: nikon-d3200)")
@@ -38,10 +39,22 @@ def add_common_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def config_from_args(args: argparse.Namespace) -> str:
+    """``--config``, or the default scene config (the library's when it is installed,
+    else the procedural one), saying in one line (stderr) which it chose."""
+    if args.config is not None:
+        return args.config
+    from ..library.scenes import default_config_note, default_scene_config, shown_path
+
+    path, library = default_scene_config()
+    print(default_config_note(path, library), file=sys.stderr)
+    return shown_path(path)
+
+
 def build_job_from_args(args: argparse.Namespace):
     from ..dataset.item import build_job
 
-    return build_job(sensor=args.sensor, config_path=args.config, width=args.width,
+    return build_job(sensor=args.sensor, config_path=config_from_args(args), width=args.width,
                      height=args.height, spp=args.spp, seed=args.seed,
                      photosites_averaged=args.photosites_averaged, rgb=not args.no_rgb,
                      captures_per_scene=getattr(args, "captures_per_scene", 1),

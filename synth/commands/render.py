@@ -23,8 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, required=True, help="scene and render seed (>= 0)")
     p.add_argument("--out", type=Path, required=True, help="output folder (created)")
     p.add_argument("--config", type=Path, default=None,
-                   help="scene config YAML (default: scenes/street.yaml, procedural; "
-                        "scenes/street-library.yaml mixes in library models)")
+                   help="scene config YAML (default: scenes/street-library.yaml, library "
+                        "models mixed in, when the asset library is installed; else "
+                        "scenes/street.yaml, procedural)")
     p.add_argument("--width", type=int, default=600, help="image width, px (default 600)")
     p.add_argument("--height", type=int, default=400, help="image height, px (default 400)")
     p.add_argument("--spp", type=int, default=64, help="samples per pixel (default 64)")
@@ -52,8 +53,11 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--{name} {value} is not allowed; allowed: an integer in [{lo}, {hi}]")
     if args.out.exists() and not args.out.is_dir():
         raise InputError(f"--out {args.out} exists and is not a folder")
-    config = load_scene_config(args.config)
-    library = scene_library(config, str(args.config or "scenes/street.yaml"))
+    from .generate import config_from_args
+
+    config_path = config_from_args(args)
+    config = load_scene_config(config_path)
+    library = scene_library(config, str(config_path))
     if args.variant is not None and args.variant not in KNOWN_VARIANTS:
         raise InputError(f"--variant {args.variant!r} is not a Mitsuba variant rawsight knows; "
                          f"choose one of {', '.join(KNOWN_VARIANTS)}")

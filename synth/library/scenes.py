@@ -22,11 +22,12 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
+from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
-from ..scene.config import library_requested
+from ..scene.config import DEFAULT_CONFIG_PATH, library_requested
 from ..scene.data import Material
 from ..scene.mix import LibraryModel
 from .cache import library_dir, library_status
@@ -81,6 +82,43 @@ def scene_library(config: Mapping, source: str, root: str | os.PathLike | None =
                          f"{folder} holds {what}; run 'synth assets install' (or use a "
                          "config without an assets section for procedural scenes)")
     return SceneLibrary(manifest)
+
+
+#: The scene config used without ``--config`` when the asset library is installed.
+LIBRARY_CONFIG_PATH = DEFAULT_CONFIG_PATH.parent / "street-library.yaml"
+
+
+def default_scene_config(root: str | os.PathLike | None = None,
+                         manifest: Manifest | None = None) -> tuple[Path, bool]:
+    """The scene config ``synth generate`` / ``sweep`` / ``render`` use without
+    ``--config``: ``(scenes/street-library.yaml, True)`` when the library folder (``root``,
+    else :func:`synth.library.cache.library_dir`) holds a current asset library, else
+    ``(scenes/street.yaml, False)`` (procedural). An unreadable library counts as none."""
+    try:
+        manifest = manifest if manifest is not None else load_manifest()
+        current = bool(library_status(library_dir(root), manifest)["current"])
+    except (InputError, OSError, ValueError):
+        current = False
+    if current and LIBRARY_CONFIG_PATH.is_file():
+        return LIBRARY_CONFIG_PATH, True
+    return DEFAULT_CONFIG_PATH, False
+
+
+def shown_path(path: Path) -> str:
+    """``path`` relative to the working folder when it lies inside it (what a manifest
+    records: ``scenes/street-library.yaml`` from the repository), else absolute."""
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def default_config_note(path: Path, library: bool) -> str:
+    """The one line a command prints when it chose its scene config itself."""
+    if library:
+        return f"scene config: {shown_path(path)} (the asset library is installed; --config picks another)"
+    return (f"scene config: {shown_path(path)}, procedural (no current asset library; "
+            "'synth assets install' adds it, and then scenes/street-library.yaml is the default)")
 
 
 def asset_line(scene) -> str:
