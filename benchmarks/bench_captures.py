@@ -32,7 +32,7 @@ def run_generate(out: Path, n: int, k: int, width: int, height: int, spp: int, s
     synth = str(Path(sys.executable).with_name("synth"))
     cmd = [synth, "generate", "--n", str(n), "--captures-per-scene", str(k), "--out", str(out),
            "--width", str(width), "--height", str(height), "--spp", str(spp),
-           "--seed", str(seed), "--quiet"]
+           "--seed", str(seed), "--quiet", "--config", str(ROOT / "scenes" / "street.yaml")]
     env = {**os.environ, "DRJIT_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()

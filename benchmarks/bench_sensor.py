@@ -124,7 +124,8 @@ def bench_workers(width: int, height: int, spp: int, n: int, tmp: Path) -> None:
     for w in (1, 2):
         out = tmp / f"w{w}"
         cmd = [synth, "generate", "--n", str(n), "--out", str(out), "--width", str(width),
-               "--height", str(height), "--spp", str(spp), "--workers", str(w), "--quiet"]
+               "--height", str(height), "--spp", str(spp), "--workers", str(w), "--quiet",
+               "--config", str(Path(__file__).resolve().parents[1] / "scenes" / "street.yaml")]
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         times[w] = time.perf_counter() - t0

@@ -153,12 +153,18 @@ def test_vehicles_and_persons_stand_on_the_sloped_ground(pairs):
 
 
 def test_buildings_reach_the_sloped_sidewalk(pairs):
+    """Upright buildings: their base reaches the sloped sidewalk at both ends (none floats
+    at its downhill end) and goes no deeper than a plinth needs."""
     sloped, _ = pairs[0]
     buildings = [o for o in sloped.objects if o.asset == "building"]
     assert buildings
+    curb_m = sloped.street.curb_height_m
     for o in buildings:
-        low, _ = _lowest_above_surface_m(o, sloped.street)
-        assert -GRADE * o.params["width_m"] - 0.1 <= low - sloped.street.curb_height_m <= 0.0
+        v = np.concatenate([m[0] for m in assets.object_mesh(o).values()])
+        base_m = float(v[:, 1].min())
+        ends = [surface_height_m(sloped.street, z) + curb_m for z in (v[:, 2].min(), v[:, 2].max())]
+        assert base_m <= min(ends) + 1e-9, (o.id, base_m, ends)
+        assert base_m >= min(ends) - 0.1
 
 
 @pytest.fixture(scope="module")

@@ -39,8 +39,8 @@ from .primitives import (  # noqa: F401  (re-exported: the builders' toolkit)
     prism_x,
     quad,
     quads_to_tris,
+    pose_rotation,
     rot_x,
-    rot_z,
     rot_y,
     segment_box,
     signed_volume,
@@ -519,15 +519,6 @@ def object_parts(obj) -> dict[str, Mesh]:
     except KeyError:
         raise ValueError(f"object {obj.id}: unknown asset {obj.asset!r}; known: {', '.join(BUILDERS)}")
     return builder(obj.params)
-
-
-def pose_rotation(pose) -> np.ndarray:
-    """The world rotation (3 x 3) of a :class:`synth.scene.Pose`: its heading, its nose-up
-    pitch about the object's local ``x`` and its roll (left side up) about its local ``z``
-    (a vehicle on a sloped street): ``rot_y(yaw) @ rot_x(-pitch) @ rot_z(roll)``."""
-    if not pose.pitch_deg and not pose.roll_deg:
-        return rot_y(pose.yaw_deg)
-    return rot_y(pose.yaw_deg) @ rot_x(-pose.pitch_deg) @ rot_z(pose.roll_deg)
 
 
 def place(obj, v: np.ndarray, time_s: float = 0.0) -> np.ndarray:

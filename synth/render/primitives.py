@@ -284,6 +284,15 @@ def rot_z(deg: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def pose_rotation(pose) -> np.ndarray:
+    """The world rotation (3 x 3) of a :class:`synth.scene.Pose`: its heading, its nose-up
+    pitch about the object's local ``x`` and its roll (left side up) about its local ``z``
+    (a vehicle on a sloped street): ``rot_y(yaw) @ rot_x(-pitch) @ rot_z(roll)``."""
+    if not pose.pitch_deg and not pose.roll_deg:
+        return rot_y(pose.yaw_deg)
+    return rot_y(pose.yaw_deg) @ rot_x(-pose.pitch_deg) @ rot_z(pose.roll_deg)
+
+
 def vertex_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
     """Area-weighted vertex normals (N x 3)."""
     n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])

@@ -31,7 +31,6 @@ lattices (same seed, same bytes).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -146,4 +145,4 @@ def mean_cover(cover: np.ndarray, dirs: np.ndarray) -> float:
     """Solid-angle-weighted mean of a cover map over the upper hemisphere."""
     y = dirs[..., 1]
     solid = np.where(y > 0.0, np.sqrt(np.maximum(1.0 - y * y, 0.0)), 0.0)
-    return float((cover * solid).sum() / solid.sum()) if math.isfinite(solid.sum()) else 0.0
+    return float((cover * solid).sum() / solid.sum())
