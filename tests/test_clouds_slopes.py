@@ -60,6 +60,8 @@ def test_a_sloped_cloudy_scene_is_its_flat_scene_on_a_slope(pairs):
             assert (xa, za, a.pose.yaw_deg) == (xb, zb, b.pose.yaw_deg)
             assert ya == pytest.approx(yb + surface_height_m(sloped.street, zb), abs=1e-9)
         assert "pitch_deg" not in json_bytes(flat.to_dict()).decode()
+        assert sloped.summary()["street_grade"] == GRADE and "cloud_cover" in sloped.summary()
+        assert not {"street_grade", "cloud_cover"} & set(flat.summary())
         d = sloped.to_dict()
         assert Scene.from_dict(d).to_dict() == d
 
@@ -149,7 +151,7 @@ def test_vehicles_and_persons_stand_on_the_sloped_ground(pairs):
             else:
                 assert abs(low_sloped - low_flat) <= GRADE * length_m + 1e-6, (a.cls, a.asset)
                 seen.add(f"upright {a.cls}")
-    assert {"pitched car", "upright person"} <= seen, seen
+    assert {"pitched car", "pitched bicycle", "upright person"} <= seen, seen
 
 
 def test_buildings_reach_the_sloped_sidewalk(pairs):

@@ -399,6 +399,10 @@ class Scene:
         extra = {"library_assets": library} if library else {}  # absent: all procedural
         if self.textures is not None:
             extra["texture_atlas_size"] = self.textures["atlas_size"]
+        if lt.clouds is not None:  # absent: a clear sky
+            extra["cloud_cover"] = lt.clouds["cover"]
+        if self.street.layout.get("grade"):  # absent: a flat street
+            extra["street_grade"] = self.street.layout["grade"]
         return {
             "lighting": lt.kind,
             "illuminance_lux": round(lt.illuminance_lux, 4),

@@ -10,9 +10,10 @@ the sampler, so a sloped scene is its flat scene on a slope):
 
 - every object's ground contact is raised to the surface height at its ``(x, z)``;
 - vehicles on the road (cars, bicycles, riders, library trucks, buses and motorbikes:
-  objects standing on the road that are not pedestrians) are pitched by the grade along
-  their heading and rolled by its cross-fall (vehicles not quite along the street), about
-  their contact point, so all their wheels touch the road; moving
+  objects standing on the road that are not pedestrians) and bicycles parked on the
+  sidewalks or at racks are tilted about their contact point so that their up axis is
+  the surface normal (pitched by the grade along their heading, rolled by its cross-fall
+  when they are not quite along the street): all their wheels touch the ground; moving
   ones climb with it (``v_y = grade * v_z``); pedestrians, furniture, trees and lamps
   stay upright;
 - buildings stand at the height of their centre on a plinth that reaches the sidewalk at
@@ -93,9 +94,12 @@ def tilt_matrix(yaw_deg: float, pitch_deg_: float, roll_deg: float) -> np.ndarra
     return ry @ rx @ rz @ ry.T
 
 
-def _on_road(obj: SceneObject, street: Street) -> bool:
-    """A vehicle on the road: standing at road level, inside the curbs, not a pedestrian
-    (a rider counts as a vehicle: it sits on its bicycle)."""
+def _tilted(obj: SceneObject, street: Street) -> bool:
+    """Whether an object stands tilted onto the slope: a vehicle on the road (at road
+    level, inside the curbs, not a pedestrian; a rider sits on its bicycle) or a bicycle
+    anywhere (parked on a sidewalk or at a rack, both wheels on the ground)."""
+    if obj.cls == "bicycle" or obj.asset == "bicycle":
+        return True
     x, y, _ = obj.pose.position_m
     pedestrian = (obj.cls == "person" or obj.asset == "person") and obj.rides is None
     return abs(y) < 1e-9 and abs(x) < street.road_width_m / 2 and not pedestrian \
@@ -106,7 +110,7 @@ def _lift_object(obj: SceneObject, street: Street, grade: float) -> SceneObject:
     x, y, z = obj.pose.position_m
     pose = Pose((x, y + grade * z, z), obj.pose.yaw_deg)
     velocity = obj.velocity_m_s
-    if _on_road(obj, street):
+    if _tilted(obj, street):
         pitch, roll = surface_tilt_deg(grade, obj.pose.yaw_deg)
         pose = dataclasses.replace(pose, pitch_deg=pitch, roll_deg=roll)
         velocity = (velocity[0], grade * velocity[2], velocity[2])
