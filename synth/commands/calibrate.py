@@ -27,8 +27,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="block side in Haar coefficients (default 8 = 32 x 32 raw pixels)")
     p.add_argument("--paired", action="store_true",
                    help="pair frames of one static scene at one brightness (synth datasets: "
-                        "the same render, from the meta files) and take each frame's noise "
-                        "from what it does not share with its partner: texture cancels")
+                        "the same render, from the meta files; other raw files: the same "
+                        "camera, size, ISO and exposure time and a difference that is noise "
+                        "alone) and take each frame's noise from what it does not share with "
+                        "its partner: texture cancels")
+    p.add_argument("--pairs", default=None, metavar="FILE",
+                   help="say the groups by hand: a text file, one group of raw paths a line "
+                        "(relative to the file's folder; implies --paired)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 
@@ -46,6 +51,10 @@ def print_summary(summary: dict) -> None:
         print(f"  ISO {iso} ({entry['files']} files{paired})  {cells}")
     for key, fit in summary["fits"].items():
         print(f"  {key}: {fit['value']} ({fit['files']} files, residual {fit['residual']:.3f})")
+    if "pairing" in summary:
+        groups, alone = summary["pairing"]["groups"], summary["pairing"]["alone"]
+        print(f"  paired: {sum(len(g['pairs']) for g in groups)} files in {len(groups)} groups; "
+              f"{len(alone)} taken alone (--json names them)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -55,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     if args.block < 2:
         raise InputError(f"--block must be at least 2, got {args.block}")
     summary = calibrate(args.raw, args.out, base=args.base, name=args.name, block=args.block,
-                        paired=args.paired,
+                        paired=args.paired, pairs_file=args.pairs,
                         report=lambda s: print(f"synth calibrate: {s}", file=sys.stderr))
     if args.json:
         print(json.dumps(summary, indent=1))

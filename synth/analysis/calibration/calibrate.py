@@ -10,6 +10,7 @@ from typing import Any
 from ...errors import InputError
 from ...sensor.profiles import SENSORS_DIR, load_profile
 from .frames import apply_synth_meta
+from .grouping import pair_frames
 from .profile_out import build_profile, profile_name, write_profile
 from .rawfile import RawImage, read_raw_image
 from .sensorfit import fit_sensor, iso_noise_curves
@@ -39,16 +40,18 @@ def read_images(paths: Sequence[str | os.PathLike], report: Callable[[str], None
 
 def calibrate(paths: Sequence[str | os.PathLike], out: str | os.PathLike, *,
               base: str | None = None, name: str | None = None, block: int = 8,
-              paired: bool = False, report: Callable[[str], None] = lambda s: None
-              ) -> dict[str, Any]:
+              paired: bool = False, pairs_file: str | os.PathLike | None = None,
+              report: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
     """Estimate the noise of ``paths`` and write a sensor profile to ``out``.
 
     ``paired``: frames of one static scene at one level are paired and each frame's noise
-    is what it does not share with its partner (``--paired``; see
-    :mod:`synth.analysis.calibration.frames`).
+    is what it does not share with its partner (``--paired``; which frames pair:
+    :mod:`synth.analysis.calibration.grouping`). ``pairs_file``: the groups by hand
+    (``--pairs``; implies ``paired``).
 
     Returns a summary: per-ISO curves (``S``, ``O`` per channel with blocks and residual),
-    the fitted values and the problems met. Raises :class:`InputError` when no file can be
+    the fitted values, the problems met and, when paired, ``pairing`` (the groups, which
+    file paired with which, the files taken alone and why). Raises :class:`InputError` when no file can be
     read or no ISO has enough smooth area.
     """
     if not paths:
@@ -57,7 +60,11 @@ def calibrate(paths: Sequence[str | os.PathLike], out: str | os.PathLike, *,
     images = read_images(paths, report)
     if not images:
         raise InputError("none of the raw files could be read")
-    curves, problems = iso_noise_curves(images, block=block, paired=paired)
+    paired = paired or pairs_file is not None
+    pairing = pair_frames(images, pairs_file, given=paths) if paired else None
+    curves, problems = iso_noise_curves(images, block=block, paired=paired,
+                                        partners=pairing.pairs if pairing else None)
+    problems = (pairing.problems if pairing else []) + problems
     for problem in problems:
         report(problem)
     curves = {iso: c for iso, c in curves.items() if c.curves}
@@ -75,4 +82,4 @@ def calibrate(paths: Sequence[str | os.PathLike], out: str | os.PathLike, *,
             "iso": {f"{k:g}": v.to_dict() for k, v in curves.items()},
             "fits": {k: {"value": v.value, "files": v.files, "residual": v.residual}
                      for k, v in fits.items()},
-            "problems": problems}
+            "problems": problems, **({"pairing": pairing.to_dict()} if pairing else {})}

@@ -40,7 +40,7 @@ import numpy as np
 
 from ...errors import InputError
 from ...sensor.model import QUANTISATION_VARIANCE_DN2
-from .frames import Pair, pair_partners
+from .frames import Pair
 from .noise import BlockStats, NoiseCurve, binned_points, block_stats, fit_without_outliers
 from .rawfile import CHANNELS, RawImage
 
@@ -188,7 +188,8 @@ def o_pinned(curve: NoiseCurve) -> bool:
 
 
 def iso_noise_curves(images: Iterable[RawImage], *, block: int = 8, min_blocks: int = 8,
-                     quadratic: bool = True, paired: bool = False
+                     quadratic: bool = True, paired: bool = False,
+                     partners: Mapping[str, Pair] | None = None
                      ) -> tuple[dict[float, IsoCurves], list[str]]:
     """Per-ISO, per-channel noise curves of ``images``; returns them and the problems found.
 
@@ -199,8 +200,9 @@ def iso_noise_curves(images: Iterable[RawImage], *, block: int = 8, min_blocks: 
     A curve whose residual exceeds :data:`MAX_RESIDUAL` or whose ``S`` has a relative
     standard error over :data:`MAX_S_REL_SE` goes to ``unreliable``, reported, and not into
     the sensor fit; one whose ``O`` is not pinned (:func:`o_pinned`) is reported and gives
-    ``S`` only. ``paired``: frames of one scene at one level are paired
-    (:func:`synth.analysis.calibration.frames.pair_partners`) and each paired frame's noise
+    ``S`` only. ``paired``: frames of one scene at one level are paired (``partners``, or
+    :func:`synth.analysis.calibration.grouping.pair_frames` when not given: synth meta files,
+    else the frames' settings and contents) and each paired frame's noise
     is what it does not share with its partner (:attr:`BlockStats.paired`); unpaired frames
     of an ISO pool with paired ones only when none is paired (their texture would bias).
     Values that average several photosites (``RawImage.photosites``) are fitted with the
@@ -209,10 +211,13 @@ def iso_noise_curves(images: Iterable[RawImage], *, block: int = 8, min_blocks: 
     sizes = [block] + ([block // 2] if block >= 8 else [])
     problems: list[str] = []
     images = list(images)
-    partners: dict[str, Pair] = {}
-    if paired:
-        partners, pair_problems = pair_partners(images)
-        problems += pair_problems
+    if paired and partners is None:
+        from .grouping import pair_frames
+
+        pairing = pair_frames(images)
+        partners = pairing.pairs
+        problems += pairing.problems
+    partners = dict(partners or {}) if paired else {}
     groups: dict[float, list[tuple[RawImage, dict[int, dict[int, BlockStats]]]]] = defaultdict(list)
     for image in images:
         iso = iso_key(image.camera.get("iso"))

@@ -63,6 +63,51 @@ def write_smooth_frames(out_dir: str | os.PathLike, profile: SensorProfile, isos
     return paths
 
 
+def textured_field(height: int, width: int, scene_seed: int, *, texture: float = 0.08
+                   ) -> np.ndarray:
+    """:func:`smooth_field` times a fixed fine texture ``1 + a N(0, 1)`` per pixel whose
+    contrast ``a`` falls from ``texture`` in the shadows (the ramp's left) to a fifth of it
+    in the highlights (textured ground, smoother sky): its share of a block's variance is
+    no ``P x^2``, so the frame-by-frame fit cannot take it out. ``scene_seed`` draws the
+    texture, and an odd one turns the frame by 180 degrees: another scene at the same
+    brightness."""
+    rng = np.random.default_rng([scene_seed, height, width])
+    x = np.arange(width)[None, :] / width
+    contrast = texture * (1.0 - 0.8 * x)
+    field = smooth_field(height, width) * np.clip(
+        1.0 + contrast * rng.standard_normal((height, width)), 0.0, None)
+    return field[::-1, ::-1] if scene_seed % 2 else field
+
+
+def write_textured_frames(out_dir: str | os.PathLike, profile: SensorProfile,
+                          isos: Sequence[float], *, frames_per_iso: int = 3,
+                          size: tuple[int, int] = (256, 384), scene_seed: int = 0,
+                          texture: float = 0.08, seed: int = 0, prefix: str = "shot"
+                          ) -> list[Path]:
+    """Plain DNGs (no meta file) of one static textured scene (:func:`textured_field`):
+    ``frames_per_iso`` frames per ISO at the same settings, independent temporal noise
+    (``seed``), as a photographer on a tripod shoots them for ``synth calibrate --paired``.
+    Each carries the model's NoiseProfile; returns the paths (``PREFIX_ISO_K.dng``)."""
+    from ...sensor.dng import dng_identity, write_dng
+
+    model = SensorModel(profile)
+    rng = np.random.default_rng([seed, scene_seed])
+    level = textured_field(*size, scene_seed, texture=texture)
+    paths = []
+    for iso in isos:
+        for k in range(frames_per_iso):
+            frame = expose_field(model, iso, level, rng)
+            path = Path(out_dir) / f"{prefix}_iso{int(iso):05d}_{k}.dng"
+            write_dng(path, frame.mosaic, cfa_pattern=frame.cfa_pattern,
+                      black_level=frame.black_level, white_level=frame.white_level, iso=iso,
+                      exposure_time_s=EXPOSURE_TIME_S, f_number=5.6, focal_length_mm=35.0,
+                      color_matrix=profile.color_matrix, as_shot_neutral=profile.as_shot_neutral,
+                      noise_profile=model.noise_profile(frame, EXPOSURE_TIME_S),
+                      **dng_identity(profile))
+            paths.append(path)
+    return paths
+
+
 def write_smooth_dataset(root: str | os.PathLike, profile: SensorProfile, *, items: int = 6,
                          isos: Sequence[float] = (400, 1600), brightness: float = 1.0,
                          size: tuple[int, int] = (192, 256), black_level: int = 64,
