@@ -58,7 +58,7 @@ def ratios(summary: dict, paths) -> dict[tuple[int, str], tuple[float, float]]:
 
 
 def test_single_frame_path_is_far_off_on_this_texture(shots, tmp_path):
-    d, paths = shots
+    _, paths = shots
     summary = calibrate(paths, tmp_path / "single.yaml", base="nikon-d3200")
     got = ratios(summary, paths)
     print("\nframe by frame, estimate / tag:", {k: tuple(round(v, 3) for v in r) for k, r in got.items()})
@@ -66,7 +66,7 @@ def test_single_frame_path_is_far_off_on_this_texture(shots, tmp_path):
 
 
 def test_paired_meets_truth_and_says_who_paired(shots, tmp_path):
-    d, paths = shots
+    _, paths = shots
     summary = calibrate(paths, tmp_path / "paired.yaml", base="nikon-d3200", paired=True)
     got = ratios(summary, paths)
     print("\npaired, estimate / tag:", {k: tuple(round(v, 3) for v in r) for k, r in got.items()})
@@ -138,7 +138,7 @@ def test_grouping_refuses_moved_flickering_and_duplicate_frames():
     a, b = frame_of(level, rng, "a"), frame_of(level, rng, "b")
     assert agreement(a, b).agrees
     moved = frame_of(np.roll(level, 1, axis=1), rng, "moved")
-    flicker = frame_of(level, rng, "flicker", gain=1.03)  # within the 5 % brightness test
+    flicker = frame_of(level * (1.0 + 0.03 * (np.arange(128) // 16 % 2))[:, None], rng, "flicker")
     other_iso = frame_of(level, rng, "c", iso=800.0)
     dup = RawImage(**{**a.__dict__, "path": "dup"})
     for odd, why in ((moved, "not noise alone"), (flicker, "not noise alone"),
@@ -153,10 +153,36 @@ def test_grouping_refuses_moved_flickering_and_duplicate_frames():
 
 
 def test_json_names_the_groups(shots, tmp_path, capsys):
-    d, paths = shots
+    _, paths = shots
     rc = synth_main(["calibrate", *map(str, paths[:3]), "--paired", "--json", "--base",
                      "nikon-d3200", "--out", str(tmp_path / "p.yaml")])
     out = capsys.readouterr().out
     assert rc == 0
     summary = json.loads(out)
     assert [sorted(g["files"]) for g in summary["pairing"]["groups"]] == [sorted(map(str, paths[:3]))]
+
+
+def test_partner_scaled_to_the_frame_brightness():
+    """Two frames of a textured grey (10 % contrast: the texture's HH is 62 x the noise)
+    3 % apart in exposure (a camera's shot-to-shot difference): with the partner scaled by
+    the brightness ratio the paired estimate meets the noise within 15 % (x1.01 here; its
+    standard error, from the texture, is about 6 %); unscaled, ``-0.03 t^2`` takes it
+    below zero (x-0.73)."""
+    from dataclasses import replace
+
+    from synth.analysis.calibration.grouping import group_pairs
+    from synth.analysis.calibration.sensorfit import image_block_stats
+
+    rng = np.random.default_rng(6)
+    level = 0.5 * (1.0 + 0.1 * rng.standard_normal((512, 512)))
+    a, b = frame_of(level, rng, "a"), frame_of(level, rng, "b", gain=1.03)
+    pair = group_pairs([a, b])["a"]
+    assert pair.partner_gain == pytest.approx(1 / 1.03, rel=0.003)
+
+    def estimate_over_truth(p) -> float:
+        stats = image_block_stats(a, 4, p)[1]
+        truth = (0.2 * 4000.0 * stats.level + 9.0) / 4000.0 ** 2  # frame_of's noise
+        return float(stats.paired.sum() / truth.sum())
+
+    assert estimate_over_truth(pair) == pytest.approx(1.0, abs=0.15)
+    assert estimate_over_truth(replace(pair, partner_gain=1.0)) < 0.5

@@ -72,10 +72,15 @@ def apply_synth_meta(image: RawImage) -> str | None:
 class Pair:
     """A frame's partner (its noise is what it does not share with it) and the frame whose
     block statistics select the smooth blocks (a third frame of the scene where there is
-    one, else the partner: see :func:`synth.analysis.calibration.noise.block_stats`)."""
+    one, else the partner: see :func:`synth.analysis.calibration.noise.block_stats`).
+    ``partner_gain``: the partner's values are multiplied by it before the difference (the
+    ratio of the two frames' brightness, :func:`synth.analysis.calibration.grouping.level_gain`:
+    a scene's texture ``t`` seen at gains 1 and ``g`` leaves ``(1 - g) t^2`` in the estimate
+    otherwise, e.g. shot-to-shot exposure differences of a camera; 1 for synth's pairs)."""
 
     partner: RawImage
     selector: RawImage
+    partner_gain: float = 1.0
 
 
 def matched_level(a: RawImage, b: RawImage, box: int = 8) -> bool:

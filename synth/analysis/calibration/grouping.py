@@ -8,14 +8,19 @@ a tripod at each ISO, at the same settings. Frames without synth meta form a gro
    CFA pattern, photosites a value, ISO and exposure time (within 1 %);
 2. they have the same brightness (:func:`.frames.matched_level`: the means of the 8 x 8
    areas above 1 % of white agree within 5 %);
-3. their difference is noise alone (:func:`difference_excess`): ``d = x_a - x_b``
-   (normalised values, each row's and each column's mean removed: banding is temporal
-   noise the HH band does not see), ``E = 64 mean(m^2) / mean(d^2)`` with ``m`` the
-   means of ``d`` over 8 x 8 areas. Independent pixel noise gives ``E = 1`` whatever its
-   level dependence (an area's mean has 1/64 of its pixels' variance); a scene or a
-   camera that moved, another framing, flicker or a change of exposure leaves structure
-   in ``d`` that does not average away, and ``E`` grows with it. Frames agree when
-   ``E <= MAX_DIFFERENCE_EXCESS``. The correlation of the two frames' 8 x 8 area means is
+3. their difference is noise alone (:func:`difference_excess`): ``d = x_a - g x_b``
+   (normalised values; ``g``, :func:`level_gain`, the ratio of their brightness, takes out
+   a camera's shot-to-shot exposure differences; each row's and each column's mean
+   removed: banding is temporal noise the HH band does not see),
+   ``E = 64 mean(m^2) / mean(d^2) / ((1 - 8 / W) (1 - 8 / H))`` with ``m`` the means of
+   ``d`` over 8 x 8 areas (the last factor: what removing the row and column means takes
+   from them). Independent pixel noise gives ``E = 1`` whatever its level dependence (an
+   area's mean has 1/64 of its pixels' variance); a scene or a camera that moved, another
+   framing, flicker that is not uniform over the frame or a moving light leaves structure
+   in ``d`` that does not average away, and ``E`` grows with it (128 x 192 frames of
+   the test scene, tests/test_calibrate_paired.py: 0.95 for two frames, 6.3 after a
+   shift by one pixel, 21 for 3 % flicker in bands, 68 for another scene). Frames agree
+   when ``E <= MAX_DIFFERENCE_EXCESS``. The correlation of the two frames' 8 x 8 area means is
    reported too, not tested: it measures the scene's structure against the noise as much
    as the agreement (a plain wall barely correlates with itself in another frame).
 
@@ -36,7 +41,7 @@ import os
 import shlex
 from collections import defaultdict
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -76,12 +81,24 @@ def area_means(x: np.ndarray, side: int = AREA_SIDE) -> np.ndarray:
     return x[:h, :w].reshape(h // side, side, w // side, side).mean(axis=(1, 3))
 
 
-def difference_excess(a: RawImage, b: RawImage, side: int = AREA_SIDE) -> float:
-    """``E`` of the module docstring (1: the frames differ by pixel noise only); ``0`` for
-    identical frames (the same file twice), ``inf`` when no whole area fits."""
-    d = a.normalised() - b.normalised()
+def level_gain(a: RawImage, b: RawImage, side: int = AREA_SIDE) -> float:
+    """``a``'s brightness over ``b``'s: the ratio of their means over the ``side x side``
+    areas above 1 % of white in the two frames' average (1 when under 1 % of them are)."""
+    ma, mb = area_means(a.normalised(), side), area_means(b.normalised(), side)
+    bright = (ma + mb) / 2.0 > 0.01
+    if bright.mean() < 0.01 or float(mb[bright].sum()) <= 0:
+        return 1.0
+    return float(ma[bright].sum() / mb[bright].sum())
+
+
+def difference_excess(a: RawImage, b: RawImage, gain: float = 1.0, side: int = AREA_SIDE
+                      ) -> float:
+    """``E`` of the module docstring for ``x_a - gain x_b`` (1: the frames differ by pixel
+    noise only); ``0`` for identical frames (the same file twice), ``inf`` when no whole
+    area fits."""
+    d = a.normalised() - gain * b.normalised()
     h, w = (d.shape[0] // side) * side, (d.shape[1] // side) * side
-    if h == 0 or w == 0:
+    if h <= side or w <= side:
         return math.inf
     d = d[:h, :w]
     d = d - d.mean(axis=1, keepdims=True)
@@ -89,7 +106,8 @@ def difference_excess(a: RawImage, b: RawImage, side: int = AREA_SIDE) -> float:
     total = float(np.mean(d * d))
     if total == 0.0:
         return 0.0
-    return side * side * float(np.mean(area_means(d, side) ** 2)) / total
+    removed = (1.0 - side / w) * (1.0 - side / h)
+    return side * side * float(np.mean(area_means(d, side) ** 2)) / total / removed
 
 
 def area_correlation(a: RawImage, b: RawImage) -> float | None:
@@ -107,6 +125,7 @@ class Agreement:
     a: str
     b: str
     same_brightness: bool
+    gain: float
     difference_excess: float
     correlation: float | None
 
@@ -118,25 +137,27 @@ class Agreement:
         """Why the frames do not agree, naming ``b`` (empty when they do)."""
         name = os.path.basename(self.b)
         if not self.same_brightness:
-            return f"its brightness differs from {name}'s by more than 5 %"
+            return (f"its brightness differs from {name}'s by more than 5 % (ratio "
+                    f"{self.gain:.3f}: another exposure or light)")
         if self.difference_excess == 0.0:
             return f"it is identical to {name} (the same file twice?)"
         if self.difference_excess > MAX_DIFFERENCE_EXCESS:
             return (f"its difference from {name} is not noise alone (difference excess "
                     f"{self.difference_excess:.3g}, over {MAX_DIFFERENCE_EXCESS}: another scene, "
-                    f"a moved camera or subject, flicker or a change of exposure)")
+                    f"a moved camera or subject, or a light that changed)")
         return ""
 
     def to_dict(self) -> dict[str, Any]:
         return {"a": self.a, "b": self.b, "same_brightness": self.same_brightness,
-                "difference_excess": self.difference_excess, "correlation": self.correlation,
+                "brightness_ratio": self.gain, "difference_excess": self.difference_excess, "correlation": self.correlation,
                 "agrees": self.agrees}
 
 
 def agreement(a: RawImage, b: RawImage) -> Agreement:
     """The tests of the module docstring's points 2 and 3 for ``a`` against ``b``."""
-    return Agreement(a=a.path, b=b.path, same_brightness=matched_level(a, b),
-                     difference_excess=difference_excess(a, b),
+    gain = level_gain(a, b)
+    return Agreement(a=a.path, b=b.path, same_brightness=matched_level(a, b), gain=gain,
+                     difference_excess=difference_excess(a, b, gain),
                      correlation=area_correlation(a, b))
 
 
@@ -152,7 +173,8 @@ class Group:
     def to_dict(self) -> dict[str, Any]:
         return {"how": self.how, "files": [m.path for m in self.members],
                 "pairs": [{"file": p, "partner": pair.partner.path,
-                           "selector": pair.selector.path} for p, pair in self.pairs.items()],
+                           "selector": pair.selector.path, "partner_gain": pair.partner_gain}
+                          for p, pair in self.pairs.items()],
                 "agreement": [g.to_dict() for g in self.agreements]}
 
 
@@ -189,10 +211,15 @@ def cyclic_pairs(members: Sequence[RawImage]) -> dict[str, Pair]:
 
 
 def group_pairs(members: Sequence[RawImage]) -> dict[str, Pair]:
-    """:func:`cyclic_pairs` for frames of one ISO, :func:`.frames.choose_pair` otherwise."""
+    """:func:`cyclic_pairs` for frames of one ISO, :func:`.frames.choose_pair` otherwise;
+    each partner scaled to its frame's brightness (:func:`level_gain`)."""
     if len({m.camera.get("iso") for m in members}) == 1:
-        return cyclic_pairs(members)
-    return {a.path: choose_pair(a, [b for b in members if b is not a]) for a in members}
+        pairs = cyclic_pairs(members)
+    else:
+        pairs = {a.path: choose_pair(a, [b for b in members if b is not a]) for a in members}
+    by_path = {m.path: m for m in members}
+    return {path: replace(pair, partner_gain=level_gain(by_path[path], pair.partner))
+            for path, pair in pairs.items()}
 
 
 def alone_reason(frame: RawImage, others: Sequence[RawImage]) -> str:
@@ -289,7 +316,8 @@ def read_pairs_file(pairs_file: str | os.PathLike, images: Sequence[RawImage],
     file and line otherwise, or when a file is in two groups."""
     pairs_file = os.fspath(pairs_file)
     try:
-        lines = open(pairs_file, encoding="utf-8").read().splitlines()
+        with open(pairs_file, encoding="utf-8") as fh:
+            lines = fh.read().splitlines()
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{pairs_file}: cannot read the pairs file ({exc})") from None
     by_real = {os.path.realpath(im.path): im for im in images}

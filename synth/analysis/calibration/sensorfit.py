@@ -90,9 +90,13 @@ class IsoCurves:
 def image_block_stats(image: RawImage, block: int = 8, pair: Pair | None = None
                       ) -> dict[int, BlockStats]:
     """Channel index -> pooled block statistics of the image's CFA planes; with a ``pair``
-    (partner and selector frames of the same scene), :attr:`BlockStats.paired` too and
-    the smoothness tests on the selector's planes."""
-    theirs = pair.partner.planes() if pair is not None else None
+    (partner and selector frames of the same scene), :attr:`BlockStats.paired` too (the
+    partner's planes times :attr:`Pair.partner_gain`) and the smoothness tests on the
+    selector's planes."""
+    theirs = None
+    if pair is not None:
+        theirs = {c: [pair.partner_gain * p for p in planes]
+                  for c, planes in pair.partner.planes().items()}
     chooser = pair.selector.planes() if pair is not None else None
     return {c: BlockStats.concatenate([
         block_stats(p, block, None if theirs is None else theirs[c][i],
