@@ -86,6 +86,13 @@ SETTINGS: dict[str, dict] = {
     "depth-4": {"render": {"max_depth": 4}},
     "mj-16-depth-3": {"render": {"max_depth": 3}, "renderer": {"sampler": "multijitter"},
                       "job": {"spp": 16}},
+    # issue 22: benchmark v2's scene config (library objects, textures, street context) at
+    # the same seed, size, spp and renderer settings as ``new``; and v2 without each part
+    "v2": {"render": {}, "config": "datasets/bench-v2.yaml"},
+    "v2-no-textures": {"render": {}, "config": "datasets/bench-v2.yaml",
+                       "config_set": {"textures": {"enabled": False}}},
+    "v2-no-context": {"render": {}, "config": "datasets/bench-v2.yaml",
+                      "config_drop": ["context"]},
 }
 
 
@@ -206,18 +213,23 @@ def instrument(clock: StageClock, renderer) -> dict:
     return kernels
 
 
-def bench_job(scenes_override: dict | None = None, job_override: dict | None = None):
-    """The benchmark's job (``datasets/README.md``'s cpu-small command) with overrides."""
+def bench_job(scenes_override: dict | None = None, job_override: dict | None = None,
+              config: str = "datasets/bench.yaml", config_set: dict | None = None,
+              config_drop: list[str] | None = None):
+    """The benchmark's job (``datasets/README.md``'s cpu-small command) with overrides:
+    ``config`` (a scene config under the repository), top-level sections replaced
+    (``config_set``) or removed (``config_drop``) after it is read."""
     import dataclasses
 
     from synth.dataset.item import build_job
 
     job = build_job(sensor=str(ROOT / "datasets/bench-camera.yaml"),
-                    config_path=str(ROOT / "datasets/bench.yaml"), width=300, height=200,
+                    config_path=str(ROOT / config), width=300, height=200,
                     spp=32, seed=0, captures_per_scene=4)
-    if scenes_override:
-        cfg = dict(job.scene_config)
-        cfg["render"] = {**cfg.get("render", {}), **scenes_override}
+    if scenes_override or config_set or config_drop:
+        cfg = {k: v for k, v in job.scene_config.items() if k not in (config_drop or [])}
+        cfg.update(config_set or {})
+        cfg["render"] = {**cfg.get("render", {}), **(scenes_override or {})}
         job = dataclasses.replace(job, scene_config=cfg)
     if job_override:
         job = dataclasses.replace(job, **job_override)
@@ -420,7 +432,8 @@ def one_setting(args) -> int:
         import drjit as dr
 
         dr.set_thread_count(args.jit_threads)
-    job = bench_job(render, spec.get("job"))
+    job = bench_job(render, spec.get("job"), spec.get("config", "datasets/bench.yaml"),
+                    spec.get("config_set"), spec.get("config_drop"))
 
     def make_renderer():
         if spec.get("renderer"):  # renderer arguments that are not config keys (sampler)
