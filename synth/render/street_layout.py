@@ -123,9 +123,17 @@ def slope_vertices(street, v: np.ndarray) -> np.ndarray:
     return out
 
 
+def flat_street_mesh(street) -> dict[str, Mesh]:
+    """World-space meshes of the street before its slope: :func:`layout_street_mesh` when
+    the street has a layout, else the straight street of
+    :func:`synth.render.assets.straight_street_mesh`. Its ``asphalt`` is made of flat
+    rectangles (4 vertices each) and its ``sidewalk`` of axis-aligned boxes (24 vertices
+    each), concatenated in build order (:func:`synth.render.texturing.street_pieces`
+    textures them one by one)."""
+    return layout_street_mesh(street) if street.layout else straight_street_mesh(street)
+
+
 def street_mesh(street) -> dict[str, Mesh]:
-    """World-space meshes of the street's road, markings, curbs, sidewalks and ground:
-    :func:`layout_street_mesh` when the street has a layout, else the straight street of
-    :func:`synth.render.assets.straight_street_mesh`; on a sloped street's slope."""
-    parts = layout_street_mesh(street) if street.layout else straight_street_mesh(street)
-    return {name: (slope_vertices(street, v), f) for name, (v, f) in parts.items()}
+    """World-space meshes of the street's road, markings, curbs, sidewalks and ground
+    (:func:`flat_street_mesh`) on a sloped street's slope."""
+    return {name: (slope_vertices(street, v), f) for name, (v, f) in flat_street_mesh(street).items()}

@@ -123,13 +123,38 @@ def _street_tile(kind: str, variant: str, instance: int, tint, rng) -> Tile:
     return Tile((kind, variant, instance), draws[kind])
 
 
+def _blocks(v: np.ndarray, size: int, part: str) -> np.ndarray:
+    """``x/z`` bounds ``[x0, x1, z0, z1]`` (K x 4) of a flat street part made of
+    axis-aligned primitives of ``size`` vertices each (:func:`synth.render.street_layout.
+    flat_street_mesh`); ValueError when the part is not made that way."""
+    if len(v) % size:
+        raise ValueError(f"street {part}: {len(v)} vertices are not primitives of {size}")
+    blocks = v.reshape(-1, size, 3)[:, :, [0, 2]]
+    lo, hi = blocks.min(axis=1), blocks.max(axis=1)
+    on_corner = (np.isclose(blocks, lo[:, None]) | np.isclose(blocks, hi[:, None])).all()
+    if not on_corner:
+        raise ValueError(f"street {part}: a primitive is not an axis-aligned rectangle")
+    return np.column_stack([lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]])
+
+
+def without_face(v: np.ndarray, f: np.ndarray, axis: int, sign: float) -> np.ndarray:
+    """The faces (M' x 3) of a box mesh less the triangles of its side facing ``sign``
+    along ``axis`` (0 x, 1 y, 2 z), which a grid of textured cells replaces."""
+    centres = v[f].mean(axis=1)[:, axis]
+    side = v[:, axis].max() if sign > 0 else v[:, axis].min()
+    return f[~np.isclose(centres, side)]
+
+
 def street_pieces(street, rng: np.random.Generator) -> dict[str, list[Piece]]:
-    """The street's meshes (:func:`synth.render.assets.street_mesh`) as pieces, the
-    asphalt, sidewalk tops and curb tops in textured grid cells."""
-    flat = street_layout.street_mesh(street)
+    """The street's meshes (:func:`synth.render.street_layout.street_mesh`) as pieces, the
+    asphalt and sidewalk tops in textured grid cells laid over exactly the flat mesh's
+    asphalt rectangles and sidewalk boxes (so a cross street's asphalt and sidewalks
+    that stop at it are kept), one grid per rectangle starting a cell at its corner.
+
+    Draws, in order: each asphalt rectangle's cells (rectangles in build order, cells
+    row by row), the paver pattern, each sidewalk box's cells."""
+    flat = street_layout.flat_street_mesh(street)
     out = {part: [Piece(v, f)] for part, (v, f) in flat.items() if part not in ("asphalt", "sidewalk")}
-    hw, sw, ch = street.road_width_m / 2, street.sidewalk_width_m, street.curb_height_m
-    z0, z1 = street.z_start_m, street.z_start_m + street.length_m
     mats = street.materials
     names, odds = list(ASPHALT_ODDS), np.asarray(list(ASPHALT_ODDS.values()))
 
@@ -138,26 +163,26 @@ def street_pieces(street, rng: np.random.Generator) -> dict[str, list[Piece]]:
         inst = int(rng.integers(STREET_TILE_INSTANCES))
         return _street_tile("asphalt", variant, inst, mats["asphalt"].color, rng), int(rng.integers(8))
 
-    out["asphalt"] = _cells(*grid_quads(-hw, hw, z0, z1, 0.0, ASPHALT_CELL_M), asphalt)
+    road_v = flat["asphalt"][0]
+    out["asphalt"] = []
+    for (x0, x1, z0, z1), y in zip(_blocks(road_v, 4, "asphalt"), road_v[::4, 1], strict=True):
+        out["asphalt"] += _cells(*grid_quads(x0, x1, z0, z1, float(y), ASPHALT_CELL_M), asphalt)
     pattern = tiles.PAVER_PATTERNS[int(rng.integers(len(tiles.PAVER_PATTERNS)))]
 
     def pavers():
         inst = int(rng.integers(STREET_TILE_INSTANCES))
         return _street_tile("pavers", pattern, inst, mats["sidewalk"].color, rng), int(rng.integers(2))
 
+    walk_v = flat["sidewalk"][0]
     sidewalk = []
-    for s in (-1.0, 1.0):
-        xa, xb = sorted((s * hw, s * (hw + sw)))
-        v, f = box(((xa + xb) / 2, ch / 2 - 0.01, (z0 + z1) / 2), (xb - xa, ch + 0.02, z1 - z0))
-        keep = np.ones(len(f), bool)
-        keep[6:8] = False  # the top face (y+), replaced by the paver grid
-        sidewalk.append(Piece(v, f[keep]))
-        sidewalk += _cells(*grid_quads(xa, xb, z0, z1, ch + 0.01, PAVER_CELL_M), pavers)
+    for k, (x0, x1, z0, z1) in enumerate(_blocks(walk_v, 24, "sidewalk")):
+        y0, y1 = walk_v[24 * k:24 * k + 24, 1].min(), walk_v[24 * k:24 * k + 24, 1].max()
+        v, f = box(((x0 + x1) / 2, (y0 + y1) / 2, (z0 + z1) / 2), (x1 - x0, y1 - y0, z1 - z0))
+        sidewalk.append(Piece(v, without_face(v, f, 1, 1.0)))
+        sidewalk += _cells(*grid_quads(x0, x1, z0, z1, float(y1), PAVER_CELL_M), pavers)
     out["sidewalk"] = sidewalk
-    for part in ("asphalt", "sidewalk"):  # the others came sloped from street_mesh
-        out[part] = [dataclasses.replace(pc, vertices=street_layout.slope_vertices(street, pc.vertices))
-                     for pc in out[part]]
-    return out
+    return {part: [dataclasses.replace(pc, vertices=street_layout.slope_vertices(street, pc.vertices))
+                   for pc in pieces] for part, pieces in out.items()}
 
 
 # --------------------------------------------------------------------------- objects
@@ -197,9 +222,7 @@ def _building_pieces(obj, rng) -> dict[str, list[Piece]]:
     shop = bool(rng.uniform() < 0.6)
     parts = {k: [Piece(v, f)] for k, (v, f) in assets.build_building(p).items() if k != "facade"}
     v, f = box((0.0, h / 2, 0.0), (w, h, d))
-    keep = np.ones(len(f), bool)
-    keep[10:12] = False  # the front face (z+), replaced by the cells
-    pieces = [Piece(v, f[keep])]
+    pieces = [Piece(v, without_face(v, f, 2, 1.0))]  # the front (z+): the cells
     tiles_by_storey: dict[tuple, Tile] = {}
     floors_with_windows = max(1, int(h // fh))
     y, fl = 0.0, 0
