@@ -6,8 +6,9 @@ triangles with tile coordinates ``st`` in [0, 1] and the tile they show, or no t
 part's flat colour, from the atlas palette). What is textured:
 
 - the road: a grid of 4 m cells of asphalt tiles (cracks, patches, manholes, worn
-  tracks; each cell a variant and one of the 8 symmetries of the square); the sidewalks'
-  tops: 2 m cells of pavers; the curbs: concrete;
+  tracks; each cell a variant and one of the 8 symmetries of the square) on each asphalt
+  rectangle of the flat street mesh (a cross street's too); the sidewalks' tops: 2 m
+  cells of pavers on each sidewalk box of that mesh;
 - building fronts: one cell per bay and storey (framed windows with sills and streaks,
   a doorway, shop fronts on some ground floors), aligned with the window geometry;
 - car bodies (procedural and library paint parts): weathering, projected from the side
