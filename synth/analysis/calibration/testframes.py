@@ -43,16 +43,23 @@ def write_smooth_frames(out_dir: str | os.PathLike, profile: SensorProfile, isos
                         *, frames_per_iso: int = 1, size: tuple[int, int] = (384, 512),
                         seed: int = 0) -> list[Path]:
     """Write ``frames_per_iso`` DNGs per ISO (``size`` = height, width); returns the paths."""
+    return write_field_frames(Path(out_dir), profile, isos, smooth_field(*size),
+                              np.random.default_rng(seed), frames_per_iso, "iso{iso:05d}_{k}")
+
+
+def write_field_frames(out_dir: Path, profile: SensorProfile, isos: Sequence[float],
+                       level: np.ndarray, rng: np.random.Generator, frames_per_iso: int,
+                       name: str) -> list[Path]:
+    """``frames_per_iso`` DNGs per ISO of one grey ``level`` field (:func:`expose_field`),
+    each with the model's NoiseProfile, named ``name.format(iso=ISO, k=K) + ".dng"``."""
     from ...sensor.dng import dng_identity, write_dng
 
     model = SensorModel(profile)
-    rng = np.random.default_rng(seed)
-    level = smooth_field(*size)
     paths = []
     for iso in isos:
         for k in range(frames_per_iso):
             frame = expose_field(model, iso, level, rng)
-            path = Path(out_dir) / f"iso{int(iso):05d}_{k}.dng"
+            path = out_dir / (name.format(iso=int(iso), k=k) + ".dng")
             write_dng(path, frame.mosaic, cfa_pattern=frame.cfa_pattern,
                       black_level=frame.black_level, white_level=frame.white_level, iso=iso,
                       exposure_time_s=EXPOSURE_TIME_S, f_number=5.6, focal_length_mm=35.0,
@@ -88,24 +95,10 @@ def write_textured_frames(out_dir: str | os.PathLike, profile: SensorProfile,
     ``frames_per_iso`` frames per ISO at the same settings, independent temporal noise
     (``seed``), as a photographer on a tripod shoots them for ``synth calibrate --paired``.
     Each carries the model's NoiseProfile; returns the paths (``PREFIX_ISO_K.dng``)."""
-    from ...sensor.dng import dng_identity, write_dng
-
-    model = SensorModel(profile)
-    rng = np.random.default_rng([seed, scene_seed])
     level = textured_field(*size, scene_seed, texture=texture)
-    paths = []
-    for iso in isos:
-        for k in range(frames_per_iso):
-            frame = expose_field(model, iso, level, rng)
-            path = Path(out_dir) / f"{prefix}_iso{int(iso):05d}_{k}.dng"
-            write_dng(path, frame.mosaic, cfa_pattern=frame.cfa_pattern,
-                      black_level=frame.black_level, white_level=frame.white_level, iso=iso,
-                      exposure_time_s=EXPOSURE_TIME_S, f_number=5.6, focal_length_mm=35.0,
-                      color_matrix=profile.color_matrix, as_shot_neutral=profile.as_shot_neutral,
-                      noise_profile=model.noise_profile(frame, EXPOSURE_TIME_S),
-                      **dng_identity(profile))
-            paths.append(path)
-    return paths
+    return write_field_frames(Path(out_dir), profile, isos, level,
+                              np.random.default_rng([seed, scene_seed]), frames_per_iso,
+                              prefix + "_iso{iso:05d}_{k}")
 
 
 def write_smooth_dataset(root: str | os.PathLike, profile: SensorProfile, *, items: int = 6,
