@@ -61,6 +61,8 @@ def render_row(seeds, width: int, height: int, spp: int, sloped: bool) -> list[n
 def main() -> int:
     from PIL import Image
 
+    from rawsight_format.atomic import atomic_path
+
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", default="1,4")
     p.add_argument("--width", type=int, default=300)
@@ -78,9 +80,8 @@ def main() -> int:
         for c, img in enumerate(row):
             y, x = r * (args.height + gap), c * (args.width + gap)
             grid[y:y + args.height, x:x + args.width] = img
-    tmp = args.out.with_name(f".{args.out.name}.tmp")
-    Image.fromarray(grid).save(tmp, format="PNG", optimize=True)
-    tmp.replace(args.out)
+    with atomic_path(args.out) as tmp:
+        Image.fromarray(grid).save(tmp, format="PNG", optimize=True)
     print(f"wrote {args.out}")
     return 0
 

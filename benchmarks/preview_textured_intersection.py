@@ -51,6 +51,8 @@ def render(seed: int, width: int, height: int, spp: int) -> np.ndarray:
 def main() -> int:
     from PIL import Image
 
+    from rawsight_format.atomic import atomic_path
+
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=3)
     p.add_argument("--width", type=int, default=300)
@@ -65,9 +67,8 @@ def main() -> int:
         before = np.asarray(Image.open(args.before).convert("RGB"))
         gap = np.full((args.height, 4, 3), 255, np.uint8)
         img = np.concatenate([before, gap, img], axis=1)
-    tmp = args.out.with_name(f".{args.out.name}.tmp")
-    Image.fromarray(img).save(tmp, format="PNG", optimize=True)
-    tmp.replace(args.out)
+    with atomic_path(args.out) as tmp:
+        Image.fromarray(img).save(tmp, format="PNG", optimize=True)
     print(f"wrote {args.out}")
     return 0
 
