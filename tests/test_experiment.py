@@ -457,6 +457,15 @@ def test_set_overrides_and_presets_validate():
     assert r["model_options"]["box_batch_size_per_image"] == 64  # the rest kept
     assert kind_train_fields(r, "raw")["representation"] == "packed"
     assert kind_train_fields(r, "rgb")["representation"] == "rgb"
+    # raw_model_options reach the raw kinds only (an rgb model refuses a level percentile)
+    levels = {k: kind_train_fields(r, k)["model_options"].get("input_level_percentile")
+              for k in KINDS}
+    assert levels == {k: (None if k == "rgb" else 99.0) for k in KINDS}
+    off = apply_overrides(r, parse_set(["raw_model_options.input_level_percentile=null"]))
+    assert kind_train_fields(off, "raw")["model_options"]["input_level_percentile"] is None
+    check_recipe(off, KINDS)
+    with pytest.raises(InputError, match="rgb model"):
+        check_recipe(apply_overrides(r, {"model_options.input_level_percentile": 99.0}), ["rgb"])
     with pytest.raises(InputError, match="KEY=VALUE"):
         parse_set(["lr"])
     with pytest.raises(InputError, match="only model_options.NAME"):

@@ -43,6 +43,10 @@ def test_flags_override_the_preset_and_keep_its_model_options():
     assert cfg.epochs == 2 and cfg.model_options["fpn_channels"] == 64
     assert cfg.model_options["box_batch_size_per_image"] == 64  # the preset's, kept
     assert {"epochs", "model_options", "backbone"} <= given
+    assert cfg.model_options["input_level_percentile"] == 99.0  # cpu-small's raw level
+    rgb, _ = config_of("--data", "d", "--preset", "cpu-small", "--model", "rgb")
+    assert "input_level_percentile" not in rgb.model_options  # raw kinds only
+    assert rgb.model_options["min_size"] == 100
 
 
 def test_the_levers_by_flag_by_set_and_by_preset():

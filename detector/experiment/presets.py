@@ -8,6 +8,8 @@ holds fixed across its runs (epochs, batch, lr, schedule, backbone, model knobs,
   the sRGB renditions.
 - ``rgb_model_options``: model knobs for ``rgb`` only (e.g. ``min_size``/``max_size`` so
   that rgb sees the packed planes' spatial resolution).
+- ``raw_model_options``: model knobs for the raw kinds only (``raw``, ``raw-cam``; e.g.
+  ``input_level_percentile``, which an rgb model refuses).
 - ``eval_batch``: images per forward pass at evaluation.
 
 The experiment records the resolved recipe in ``experiment.yaml``; ``--from DIR`` uses that
@@ -33,7 +35,11 @@ AR0132 capture of the test scenes 0.291 -> 0.332) and cut the train/test gap (0.
 0.006, inside the spread), its gap 0.444 +- 0.012 and every seed gains at mAP@0.75 and
 @[.5:.95];
 large-scale jitter ends the memorising but underfits at this budget, and re-exposure moved
-the test number by less than the seed spread. Datasets without instance masks (format
+the test number by less than the seed spread. The raw kinds also divide each image by its
+own 99th-percentile level (``raw_model_options.input_level_percentile``, lever 6): over
+seeds 0-2 it raised the unseen-scene mAP@0.5 of copy-paste + flip in every seed (+0.032,
++0.030, +0.010; 0.347 +- 0.030) and the AR0132 capture of the test scenes in every seed
+(+0.026, +0.033, +0.019), with the train/test gap unchanged (0.440). Datasets without instance masks (format
 version 1, PASCAL RAW) train with the flip alone, and the run says so. Table I's committed
 results were made with the flip-only recipe (their ``experiment.yaml`` records it).
 
@@ -70,7 +76,8 @@ PER_RUN_FIELDS = ("data", "out", "model", "representation", "seed", "val", "resu
 #: TrainConfig fields that change how a run executes but not its result.
 RUNTIME_FIELDS = ("workers", "device", "progress")
 #: Recipe keys that are not TrainConfig fields.
-RECIPE_EXTRA_KEYS = ("raw_representation", "rgb_model_options", "eval_batch")
+RECIPE_EXTRA_KEYS = ("raw_representation", "rgb_model_options", "raw_model_options",
+                     "eval_batch")
 
 CPU_SMALL_EPOCHS = 12
 
@@ -112,7 +119,8 @@ PRESETS: dict[str, Preset] = {
                      "100 x 150; anchors fitted to the training "
                      "boxes; 64 RoIs per image, 256-wide box head, 600/300 proposals; batch 4, "
                      f"lr 0.02, 300 warm-up steps, cosine decay, {CPU_SMALL_EPOCHS} epochs; "
-                     "copy-paste of masked objects (half the images) and flip"),
+                     "copy-paste of masked objects (half the images) and flip; raw kinds "
+                     "divide each image by its 99th-percentile level"),
         recipe={
             "epochs": CPU_SMALL_EPOCHS, "batch": 4, "lr": 0.02, "schedule": "cosine",
             "warmup_iters": 300, "backbone": "resnet18", "augment": "paste,flip",
@@ -123,7 +131,8 @@ PRESETS: dict[str, Preset] = {
                               "rpn_pre_nms_top_n_test": 600, "rpn_post_nms_top_n_test": 300},
             "raw_representation": "packed",
             "rgb_model_options": {"min_size": 100, "max_size": 150,
-                                  "input_transform": "linear"}, "eval_batch": 4,
+                                  "input_transform": "linear"},
+            "raw_model_options": {"input_level_percentile": 99.0}, "eval_batch": 4,
         },
         data_size=(300, 200),
         notes="datasets/bench#train (640 images of 300 x 200: 160 scenes x 4 captures), "
@@ -174,11 +183,15 @@ def kind_train_fields(recipe: Mapping[str, Any], kind: str) -> dict[str, Any]:
     >>> r = get_preset("cpu-small").recipe
     >>> kind_train_fields(r, "raw")["representation"], kind_train_fields(r, "rgb")["representation"]
     ('packed', 'rgb')
+    >>> [kind_train_fields(r, k)["model_options"].get("input_level_percentile")
+    ...  for k in ("raw", "raw-cam", "rgb")]
+    [99.0, 99.0, None]
     """
     fields = {k: copy.deepcopy(v) for k, v in recipe.items() if k not in RECIPE_EXTRA_KEYS}
     options = dict(fields.get("model_options") or {})
     spec = kind_spec(kind)
     if spec.raw_input:
+        options.update(recipe.get("raw_model_options") or {})
         fields["representation"] = recipe.get("raw_representation", spec.default_representation)
     else:
         options.update(recipe.get("rgb_model_options") or {})

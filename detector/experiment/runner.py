@@ -161,10 +161,11 @@ def apply_overrides(recipe: Mapping[str, Any], overrides: Mapping[str, Any]) -> 
             raise InputError(f"--set {key}: unknown recipe setting {top!r}; settings: "
                              f"{', '.join(sorted(allowed))} (model knobs as model_options.NAME)")
         if sub:
-            if top not in ("model_options", "rgb_model_options", "augment_options"):
+            if top not in ("model_options", "rgb_model_options", "raw_model_options",
+                           "augment_options"):
                 raise InputError(f"--set {key}: only model_options.NAME, "
-                                 "rgb_model_options.NAME and augment_options.NAME take a "
-                                 "sub-key")
+                                 "rgb_model_options.NAME, raw_model_options.NAME and "
+                                 "augment_options.NAME take a sub-key")
             d = dict(out.get(top) or {})
             d[sub] = value
             out[top] = d
