@@ -93,6 +93,9 @@ render:
                                       # 5 = never at max_depth 5; bench_generate.py)
   max_subframes: 16                   # motion blur: at most this many sub-frames
   subframe_blur_px: 1.0               # one sub-frame per this much image motion
+  # denoiser_clean_aux: false         # OIDN cleanAux: the guides taken as noise-free; at
+  #                                   # 16 spp it holds the denoised floor of 32 spp (issue 24)
+  # guide_spp: 8                      # samples per pixel of the albedo / normal guides
 
 # assets: library models mixed with the procedural ones (the asset library, docs/assets.md;
 # `synth assets install`). This file has no `assets:` section, so its scenes are procedural

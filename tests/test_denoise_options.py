@@ -25,3 +25,35 @@ def test_clean_aux_changes_the_denoised_image_and_defaults_off():
     assert np.array_equal(default, off)
     assert not np.array_equal(on, off)
     assert np.isfinite(on).all() and (on >= 0).all()
+
+
+def test_clean_aux_and_guide_spp_are_config_keys_recorded_only_when_given():
+    """``render.denoiser_clean_aux`` / ``render.guide_spp`` reach the renderer and the
+    render's record; a config without them validates to what it did before (so older
+    datasets resume and keep their manifests' bytes)."""
+    import pytest
+
+    from synth.dataset.item import build_job, sample_item_scene
+    from synth.errors import InputError
+    from synth.render.renderer import Renderer
+    from synth.scene.config import default_config, validate_config
+
+    assert "denoiser_clean_aux" not in validate_config({})["render"]
+    assert "guide_spp" not in default_config()["render"]
+    cfg = validate_config({"render": {"denoiser_clean_aux": True, "guide_spp": 16}})
+    assert (cfg["render"]["denoiser_clean_aux"], cfg["render"]["guide_spp"]) == (True, 16)
+    with pytest.raises(InputError, match="render.guide_spp"):
+        validate_config({"render": {"guide_spp": 0}})
+
+    job = build_job(width=32, height=24, spp=4, seed=5)
+    scene = sample_item_scene(job, 0)[1]
+    records = {}
+    for name, render in (("default", {}), ("clean", {"denoiser_clean_aux": True,
+                                                     "guide_spp": 16})):
+        renderer = Renderer.from_config(validate_config({**job.scene_config, "render": {
+            **job.scene_config["render"], **render}}))
+        res = renderer.render(scene, width=32, height=24, spp=4, seed=1)
+        records[name] = (res.stats["denoiser"], res.radiance)
+    assert "cleanAux" not in records["default"][0] and "(8 spp)" in records["default"][0]
+    assert records["clean"][0].endswith("(16 spp), cleanAux")
+    assert not np.array_equal(records["default"][1], records["clean"][1])

@@ -122,8 +122,9 @@ class Renderer(MitsubaTemplates, RenderBackend):
     image size; re-rendering the same scene (for instance with new camera settings from
     :meth:`synth.scene.Scene.with_camera`) only updates the sensor. ``render_calls``
     counts :meth:`render` calls. ``denoiser_clean_aux``: Open Image Denoise's ``cleanAux``
-    (guides taken as noise-free; off: the committed default); ``guide_spp``: samples per
-    pixel of the albedo / normal pass (issue 24 measures both; not config keys).
+    (guides taken as noise-free; off: the default); ``guide_spp``: samples per pixel of
+    the albedo / normal pass (config keys ``render.denoiser_clean_aux``,
+    ``render.guide_spp``; issue 24 measures both).
     """
 
     def __init__(self, variant_choice=None, *, max_depth: int = 5, denoise: bool = True,
@@ -190,7 +191,8 @@ class Renderer(MitsubaTemplates, RenderBackend):
         """A renderer set up from a validated scene config's ``render`` and ``labels``."""
         r = dict(config.get("render", {}))
         kwargs = {k: r[k] for k in ("max_depth", "denoise", "measure_denoised_noise",
-                                    "max_subframes", "subframe_blur_px") if k in r}
+                                    "max_subframes", "subframe_blur_px",
+                                    "denoiser_clean_aux", "guide_spp") if k in r}
         if "russian_roulette_depth" in r:
             kwargs["rr_depth"] = r["russian_roulette_depth"]
         kwargs.update(overrides)

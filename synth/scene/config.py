@@ -43,6 +43,10 @@ OPTIONAL_SECTIONS = ("assets", "textures", "context")
 #: :mod:`synth.scene.terrain`). A ``context`` written before them (``datasets/bench-v2.yaml``)
 #: validates to what it did, and draws what it drew.
 OPTIONAL_SUBSECTIONS = ("context.clouds", "context.slope")
+#: Keys recorded (in the validated config) only when given, for the same reason: the
+#: denoiser's ``cleanAux`` mode and the guides' samples per pixel (issue 24; left out, the
+#: renderer's defaults: off and 8), so a config written before them validates to what it did.
+OPTIONAL_LEAVES = ("render.denoiser_clean_aux", "render.guide_spp")
 #: Texture atlas sizes (texels per side) a config may ask for (``textures.atlas_size``).
 TEXTURE_ATLAS_SIZES = (256, 512, 1024, 2048)
 #: Object slots a library model can fill (``assets.library_share``): the target classes
@@ -235,6 +239,8 @@ SCHEMA: dict[str, Any] = {
         "max_subframes": _i(16, 1, 256),
         "subframe_blur_px": _n(1.0, 0.05, 1000.0),
         "russian_roulette_depth": _i(2, 1, 64),
+        "denoiser_clean_aux": _Spec("bool", False),
+        "guide_spp": _i(8, 1, 1024),
     },
 }
 
@@ -244,12 +250,13 @@ def default_config() -> dict:
     without the optional ``assets`` section (procedural scenes; its defaults are
     ``validate_config({"assets": {}})["assets"]``)."""
 
-    def walk(node):
+    def walk(node, path):
         if isinstance(node, _Spec):
             return copy.deepcopy(node.default)
-        return {k: walk(v) for k, v in node.items()}
+        return {k: walk(v, f"{path}.{k}") for k, v in node.items()
+                if f"{path}.{k}" not in OPTIONAL_LEAVES}
 
-    return {k: walk(v) for k, v in SCHEMA.items() if k not in OPTIONAL_SECTIONS}
+    return {k: walk(v, k) for k, v in SCHEMA.items() if k not in OPTIONAL_SECTIONS}
 
 
 def _bad(source: str, path: str, value: Any, spec_or_msg) -> InputError:
@@ -322,6 +329,8 @@ def _validate_section(schema: dict, user: Any, source: str, prefix: str) -> dict
             out[key] = _validate_section(spec, user.get(key), source, path)
         elif key in user:
             out[key] = _check_leaf(spec, user[key], source, path)
+        elif path in OPTIONAL_LEAVES:
+            continue
         else:
             out[key] = copy.deepcopy(spec.default)
     return out
