@@ -93,6 +93,8 @@ SETTINGS: dict[str, dict] = {
                        "config_set": {"textures": {"enabled": False}}},
     "v2-no-context": {"render": {}, "config": "datasets/bench-v2.yaml",
                       "config_drop": ["context"]},
+    # datasets/bench-v2-wide.yaml (v2's scenes; render.denoiser_clean_aux) at its 16 spp
+    "v2-wide": {"render": {}, "config": "datasets/bench-v2-wide.yaml", "job": {"spp": 16}},
 }
 
 
