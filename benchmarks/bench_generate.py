@@ -62,7 +62,8 @@ sys.path.insert(0, str(ROOT))
 #: (``render``), of the job (``job``) and renderer arguments that are no config keys
 #: (``renderer``: Mitsuba's sampler, the denoiser's ``cleanAux``, the guides' samples).
 #: ``today`` is the benchmark as committed before issue 24 (``old_sensor``: the sensor
-#: model without the dark sites' fast path, same bytes, see ``synth.sensor.photosites``).
+#: model without the dark sites' fast path and with every dark site's Poisson mixture
+#: summed to the plane's largest mean, see ``synth.sensor.photosites``).
 SETTINGS: dict[str, dict] = {
     "today": {"render": {"russian_roulette_depth": 5, "measure_denoised_noise": True},
               "even_split": True, "old_sensor": True},
@@ -421,10 +422,14 @@ def one_setting(args) -> int:
     spec = SETTINGS[args.setting]
     if spec.get("even_split"):
         synth.render.renderer.plan_subframes = even_split_plan
-    if spec.get("old_sensor"):  # the dark sites' fast path never taken: the old code path
-        import synth.sensor.photosites
+    if spec.get("old_sensor"):  # the sensor model's code path before issue 24's cuts
+        import functools
 
-        synth.sensor.photosites.TOP_CLIP_OUT_OF_REACH_SD = float("inf")
+        import synth.sensor.photosites as photosites
+
+        photosites.TOP_CLIP_OUT_OF_REACH_SD = float("inf")  # no dark sites' fast path
+        photosites.poisson_mixture_moments = functools.partial(  # the plane's Poisson range
+            photosites.poisson_mixture_moments, per_site_range=False)
     render = dict(spec.get("render", {}))
     if args.floors:  # measure the denoised noise floor (as bench_render.py does)
         render["measure_denoised_noise"] = True

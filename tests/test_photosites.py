@@ -168,3 +168,110 @@ def test_dark_sites_fast_path_gives_the_same_bits(d3200, black, monkeypatch):
     assert fast_calls < len(calls)
     for a, b in zip(fast, full):
         assert a.tobytes() == b.tobytes()
+
+
+# --- the Poisson mixture on each site's own range (issue 24) -----------------------------
+
+#: The Poisson mass beyond ceil(mu + 8 sqrt(mu) + 8) is below this for every mu < 12 e-
+#: (scipy.special.pdtrc on a grid: 1.50e-15 at mu = 11.67).
+POISSON_TAIL_MASS = 1.5e-15
+
+
+def dark_sites(d, rng, n=3000):
+    """Means 0 .. 12 e- (most of them dark, as a night frame's), offsets of a few e- (DSNU,
+    rows): around the bottom clip for black 0, around the top one for a black near white."""
+    mu = np.concatenate([[0.0, 1e-9, 11.999], 12.0 * rng.uniform(0.0, 1.0, n) ** 2])
+    return mu, d.black_dn + d.gain_dn_per_e * rng.normal(0.0, 3.0, mu.size)
+
+
+def left_out_bounds(mu, base, d):
+    """Upper bounds of what the terms k > K = ceil(mu + 8 sqrt(mu) + 8) add to E[q] and
+    E[q^2]: E[q | k] <= |base| + K k + s + 0.5 (q <= max(X, 0) + 0.5 for X ~ N(base + K k,
+    s^2); 2 s + 1 covers the Euler-Maclaurin terms too) summed with the Poisson tail's
+    P(X > K), E[X; X > K] = mu P(X > K - 1), E[X^2; X > K] = mu^2 P(X > K - 2) + mu P(X > K - 1)."""
+    from scipy.special import pdtrc  # P(X > k), X ~ Poisson(mu)
+
+    last_k = np.ceil(mu + 8.0 * np.sqrt(mu) + 8.0)
+    tail0, tail1, tail2 = (pdtrc(last_k - j, mu) for j in (0, 1, 2))
+    gain, a = d.gain_dn_per_e, np.abs(base) + 2.0 * d.noise_dn + 1.0
+    first = a * tail0 + gain * mu * tail1
+    second = 2.0 * a * a * tail0 + 2.0 * gain * gain * (mu * mu * tail2 + mu * tail1)
+    return first, second
+
+
+@pytest.mark.parametrize("iso,black", [(100, 0), (6400, 0), (800, 150), (3200, 4010)])
+def test_per_site_poisson_range_matches_the_plane_wide_sum(d3200, iso, black):
+    """Summing each site's Poisson terms only to its own K = ceil(mu + 8 sqrt(mu) + 8)
+    leaves out less than POISSON_TAIL_MASS of its Poisson mass: E[q] and E[q^2] move from
+    the sum to the plane's largest mean by at most what those terms can add
+    (:func:`left_out_bounds`), plus float rounding (the sums run over other terms)."""
+    from synth.sensor.photosites import poisson_mixture_moments
+
+    model, _ = d3200
+    p = model.profile
+    d = Digitiser(model.gain_dn_per_e(iso), p.read_noise_pre_e, model.read_noise_post_dn(),
+                  black, 2 ** p.adc_bits - 1, p.white_level_dn, p.full_well_e)
+    mu, base = dark_sites(d, np.random.default_rng(iso + black))
+    e1, e2 = poisson_mixture_moments(mu, base, d)
+    r1, r2 = poisson_mixture_moments(mu, base, d, per_site_range=False)
+    bound1, bound2 = left_out_bounds(mu, base, d)
+    from scipy.special import pdtrc
+
+    assert pdtrc(np.ceil(mu + 8.0 * np.sqrt(mu) + 8.0), mu).max() <= POISSON_TAIL_MASS
+    eps = np.finfo(np.float64).eps
+    assert np.all(np.abs(e1 - r1) <= bound1 + 16 * eps * r1)
+    assert np.all(np.abs(e2 - r2) <= bound2 + 16 * eps * r2)
+    high = float(d.high_dn)
+    assert np.all(r1 > 0) and np.all(r1 < high)  # inside the clips: neither side saturates
+    if black > high / 2:  # the top clip is within reach of these sites (the full expression)
+        assert np.min(high - r1) < 5 * d.noise_dn
+    # the bound is far below the 1/16 DN a stored value resolves
+    assert np.max(bound1) < 1e-10
+
+
+def test_per_site_poisson_range_leaves_the_bright_sites_bit_identical(d3200):
+    """Sites of 12 e- and more keep their Gaussian moments to the bit, and a dark site's
+    moments depend on that site alone (not on the largest mean in the plane)."""
+    import synth.sensor.photosites as ph
+
+    model, digitiser = d3200
+    d = digitiser(0)
+    rng = np.random.default_rng(3)
+    mu = np.concatenate([rng.uniform(0.0, 12.0, 300), rng.uniform(12.0, 3e4, 300)])
+    offset = rng.normal(0.0, 3.0, mu.size)
+    m, v = photosite_moments(mu, offset, d)
+    bright = mu >= ph.POISSON_MIXTURE_MAX_E
+    kk = d.gain_dn_per_e
+    # the whole plane through the Gaussian expression, as before the cut
+    gm, gq = ph._clipped_moments(d.black_dn + kk * offset + kk * mu,
+                                 np.sqrt(kk * kk * mu + d.noise_dn ** 2), float(d.high_dn))
+    assert m[bright].tobytes() == gm[bright].tobytes()
+    assert v[bright].tobytes() == np.maximum(gq - gm * gm, 0.0)[bright].tobytes()
+    dim = np.flatnonzero(mu < 1.0)  # their own range is short: the plane's would be 49 terms
+    alone = photosite_moments(mu[dim], offset[dim], d)
+    assert alone[0].tobytes() == m[dim].tobytes() and alone[1].tobytes() == v[dim].tobytes()
+
+
+def test_per_site_poisson_range_frame_in_all_four_phases(d3200):
+    """A dark frame at ISO 6400 (every CFA phase averages its own photosites): the stored
+    mosaic of the per-site range and of the plane-wide one differ in at most 1 site in
+    10,000, by at most one stored unit (1/16 DN)."""
+    import functools
+
+    import synth.sensor.photosites as ph
+    from synth.sensor.model import CameraSettings
+
+    model, _ = d3200
+    sites = area_photosites(6016, 4000, 96, 64)
+    radiance = np.random.default_rng(5).uniform(0.0, 5e-6, (64, 96, 3))
+    camera = CameraSettings(6400, 0.01, 4, 35)
+    new = model.expose(radiance, camera, np.random.default_rng(0), photosites_averaged=sites)
+    real = ph.poisson_mixture_moments
+    ph.poisson_mixture_moments = functools.partial(real, per_site_range=False)
+    try:
+        old = model.expose(radiance, camera, np.random.default_rng(0), photosites_averaged=sites)
+    finally:
+        ph.poisson_mixture_moments = real
+    diff = np.abs(new.mosaic.astype(np.int64) - old.mosaic)
+    assert diff.max() <= 1 and (diff > 0).mean() <= 1e-4
+    assert new.stats["mean_signal_e"] < 6.0  # most sites in the mixture's domain (< 12 e-)

@@ -70,6 +70,11 @@ WELL_MARGIN_SD = 8.0
 #: Beyond this many standard deviations below the top clip, the normal CDF is exactly 1.0 and
 #: the density exactly 0.0 in float64 (``exp(-800)`` underflows to 0; ``ndtr(8.3)`` is 1.0).
 TOP_CLIP_OUT_OF_REACH_SD = 40.0
+#: The Poisson mixture sums a site's terms to ``mu + POISSON_TAIL_SD (sqrt(mu) + 1)``
+#: electrons (:func:`poisson_terms`) ...
+POISSON_TAIL_SD = 8.0
+#: ... rounded up to a multiple of this many terms (sites with the same count share one matrix).
+POISSON_TERMS_STEP = 4
 #: PASCAL RAW's 10x down-sampling: R, G, B photosites per output site (see PAPER.md).
 PASCALRAW_PHOTOSITES = (25, 50, 25)
 MODELS = ("area", "single")
@@ -256,39 +261,90 @@ def _clipped_moments_low(m: np.ndarray, s: float, high: float, a: np.ndarray
     return e1 + high * top, e2 + high * high * top
 
 
+def poisson_terms(mu_e: np.ndarray) -> np.ndarray:
+    """How many Poisson terms ``k = 0, 1, ...`` the mixture of a site of mean ``mu_e``
+    electrons sums: at least to ``ceil(mu + 8 sqrt(mu) + 8)``
+    (:data:`POISSON_TAIL_SD`), rounded up to a multiple of :data:`POISSON_TERMS_STEP`.
+
+    The Poisson mass left out is below 1.5e-15 for every mean under
+    :data:`POISSON_MIXTURE_MAX_E` (largest near 11.7 e-, summed to k = 47).
+
+    >>> poisson_terms(np.array([0.0, 1.0, 11.99])).tolist()
+    [12, 20, 52]
+    """
+    last_k = np.ceil(mu_e + POISSON_TAIL_SD * np.sqrt(mu_e) + POISSON_TAIL_SD)
+    step = POISSON_TERMS_STEP
+    return (np.ceil((last_k + 1.0) / step) * step).astype(np.int64)
+
+
+def poisson_mixture_moments(mu_e: np.ndarray, base_dn: np.ndarray, d: Digitiser, *,
+                            per_site_range: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """``E[q]``, ``E[q^2]`` of one digitised photosite with exactly Poisson electrons.
+
+    ``sum_k P(k; mu) E[q | k electrons]``, ``E[q | k]`` the clipped Gaussian moments of
+    ``base_dn + K min(k, well)`` (``d.noise_dn`` of noise). ``mu_e``, ``base_dn``: 1-D, one
+    value per site (``base_dn``: black level plus the site's offsets, DN).
+
+    ``per_site_range`` (the default since issue 24): each site sums its own
+    :func:`poisson_terms`, the sites grouped by that count (one ``sites x terms`` matrix per
+    group), so a site's moments depend only on its own mean and offset. ``False``: every
+    site sums to the largest mean's ``ceil(mu + 8 sqrt(mu) + 8)`` (the path before;
+    ``benchmarks/bench_image_path.py`` compares the two). Both leave out less than 1.5e-15
+    of every site's Poisson mass.
+    """
+    from scipy.special import gammaln
+
+    e1 = np.empty(mu_e.shape)
+    e2 = np.empty(mu_e.shape)
+    if not mu_e.size:
+        return e1, e2
+    if per_site_range:
+        terms = poisson_terms(mu_e)
+    else:
+        top_e = float(mu_e.max())
+        last_k = int(math.ceil(top_e + POISSON_TAIL_SD * math.sqrt(top_e) + POISSON_TAIL_SD))
+        terms = np.full(mu_e.shape, last_k + 1, dtype=np.int64)
+    log_mu = np.log(np.maximum(mu_e, 1e-300))
+    for n_terms in np.unique(terms):
+        group = np.flatnonzero(terms == n_terms) if per_site_range else slice(None)
+        ks = np.arange(n_terms, dtype=np.float64)
+        mu = mu_e[group]
+        pk = np.exp(ks[None, :] * log_mu[group][:, None] - mu[:, None]
+                    - gammaln(ks + 1.0)[None, :])
+        mk = base_dn[group][:, None] + d.gain_dn_per_e * np.minimum(ks[None, :], d.full_well_e)
+        c1, c2 = _clipped_moments(mk, d.noise_dn, float(d.high_dn))
+        e1[group] = (pk * c1).sum(axis=1)
+        e2[group] = (pk * c2).sum(axis=1)
+    return e1, e2
+
+
 def photosite_moments(mu_e: np.ndarray, offset_e: np.ndarray, d: Digitiser
                       ) -> tuple[np.ndarray, np.ndarray]:
     """Mean and variance (DN, DN^2) of one digitised photosite of mean ``mu_e`` electrons.
 
-    Above ``POISSON_MIXTURE_MAX_E`` electrons it needs ``d.well_reads_white``.
+    Above ``POISSON_MIXTURE_MAX_E`` electrons it needs ``d.well_reads_white``; below, the
+    shot noise is an exact Poisson mixture (:func:`poisson_mixture_moments`).
     """
-    from scipy.special import gammaln
-
     k = d.gain_dn_per_e
     s_dn = d.noise_dn
     high = float(d.high_dn)
     mu_e = np.asarray(mu_e, dtype=np.float64)
-    base = d.black_dn + k * offset_e
-    # Gaussian shot noise above POISSON_MIXTURE_MAX_E electrons. Where the well reads white
-    # (d.well_reads_white) every photosite that fills it is clipped by the ADC anyway, so the
-    # well does not enter: capping the mean at the well would leave a Gaussian's lower half of
-    # unclipped photosites on sites far beyond saturation.
-    m = base + k * mu_e
-    s = np.sqrt(k * k * mu_e + s_dn * s_dn)
-    e1, e2 = _clipped_moments(m, s, high)
+    base = np.broadcast_to(d.black_dn + k * np.asarray(offset_e, dtype=np.float64), mu_e.shape)
     small = mu_e < POISSON_MIXTURE_MAX_E
+    e1 = np.empty(mu_e.shape)
+    e2 = np.empty(mu_e.shape)
+    if not small.all():
+        # Gaussian shot noise above POISSON_MIXTURE_MAX_E electrons. Where the well reads
+        # white (d.well_reads_white) every photosite that fills it is clipped by the ADC
+        # anyway, so the well does not enter: capping the mean at the well would leave a
+        # Gaussian's lower half of unclipped photosites on sites far beyond saturation.
+        large = ~small
+        mu_large = mu_e[large]
+        m = base[large] + k * mu_large
+        s = np.sqrt(k * k * mu_large + s_dn * s_dn)
+        e1[large], e2[large] = _clipped_moments(m, s, high)
     if small.any():
-        mu_small = mu_e[small]
-        top_e = float(mu_small.max())
-        ks = np.arange(int(math.ceil(top_e + 8.0 * math.sqrt(top_e) + 8.0)) + 1, dtype=np.float64)
-        log_mu = np.log(np.maximum(mu_small, 1e-300))[:, None]
-        pk = np.exp(ks[None, :] * log_mu - mu_small[:, None] - gammaln(ks + 1.0)[None, :])
-        mk = base[small][:, None] + k * np.minimum(ks[None, :], d.full_well_e)
-        c1, c2 = _clipped_moments(mk, s_dn, high)
-        e1 = e1.copy()
-        e2 = e2.copy()
-        e1[small] = (pk * c1).sum(axis=1)
-        e2[small] = (pk * c2).sum(axis=1)
+        e1[small], e2[small] = poisson_mixture_moments(mu_e[small], base[small], d)
     return e1, np.maximum(e2 - e1 * e1, 0.0)
 
 
