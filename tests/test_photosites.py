@@ -147,27 +147,34 @@ def test_captures_per_scene_ids_splits_resume(tmp_path):
 
 @pytest.mark.parametrize("black", [0, 150])
 def test_dark_sites_fast_path_gives_the_same_bits(d3200, black, monkeypatch):
-    """The Poisson mixture of dark sites skips the top clip's special functions where they
-    are exactly 1 and 0 in float64 (issue 24): the moments must be bit-identical to the
-    full expression, and the fast path must be taken."""
+    """Where the top clip is out of reach, the clipped moments skip its special functions,
+    exactly 1 and 0 in float64 (issue 24): bit-identical to the full expression, for the
+    Gaussian moments of bright sites and the Poisson terms of dark ones, and the fast path
+    must be taken."""
     import synth.sensor.photosites as ph
 
     _, digitiser = d3200
     d = digitiser(black)
     rng = np.random.default_rng(7)
-    mu = np.concatenate([rng.uniform(0.0, 12.0, 400), rng.uniform(12.0, 5e4, 100)])
-    offset = rng.normal(0.0, 3.0, mu.size)
+    kk, s_dn = d.gain_dn_per_e, d.noise_dn
+    mu = rng.uniform(12.0, 5e3, 100)
+    offset = rng.normal(0.0, 3.0, (400, 1))
+    cases = [(black + kk * offset[:100, 0] + kk * mu, np.sqrt(kk * kk * mu + s_dn * s_dn)),
+             (black + kk * offset + kk * np.arange(49.0)[None, :], s_dn)]
     calls = []
     real_ndtr = ph._ndtr
     monkeypatch.setattr(ph, "_ndtr", lambda x: calls.append(1) or real_ndtr(x))
-    fast = photosite_moments(mu, offset, d)
-    fast_calls = len(calls)
-    monkeypatch.setattr(ph, "TOP_CLIP_OUT_OF_REACH_SD", float("inf"))
-    calls.clear()
-    full = photosite_moments(mu, offset, d)
-    assert fast_calls < len(calls)
-    for a, b in zip(fast, full):
-        assert a.tobytes() == b.tobytes()
+    for m, s in cases:
+        calls.clear()
+        fast = ph._clipped_moments(m, s, float(d.high_dn))
+        fast_calls = len(calls)
+        with monkeypatch.context() as patch:
+            patch.setattr(ph, "TOP_CLIP_OUT_OF_REACH_SD", float("inf"))
+            calls.clear()
+            full = ph._clipped_moments(m, s, float(d.high_dn))
+        assert fast_calls < len(calls)
+        for a, b in zip(fast, full):
+            assert a.tobytes() == b.tobytes()
 
 
 # --- the Poisson mixture on each site's own range (issue 24) -----------------------------
@@ -218,9 +225,16 @@ def test_per_site_poisson_range_matches_the_plane_wide_sum(d3200, iso, black):
     from scipy.special import pdtrc
 
     assert pdtrc(np.ceil(mu + 8.0 * np.sqrt(mu) + 8.0), mu).max() <= POISSON_TAIL_MASS
+    # Rounding: the new sums take the terms in other groupings and (away from the top
+    # clip) in another algebraic form, so allow 256 ulps of the terms' sizes (|m| + s and
+    # m^2 + s^2 with the Poisson weights; measured: up to 22 and 100) before the clip's
+    # cancellation.
     eps = np.finfo(np.float64).eps
-    assert np.all(np.abs(e1 - r1) <= bound1 + 16 * eps * r1)
-    assert np.all(np.abs(e2 - r2) <= bound2 + 16 * eps * r2)
+    m_abs = np.abs(base) + d.gain_dn_per_e * mu
+    size1 = m_abs + d.noise_dn + 1.0
+    size2 = m_abs ** 2 + d.gain_dn_per_e ** 2 * mu + d.noise_dn ** 2 + 1.0
+    assert np.all(np.abs(e1 - r1) <= bound1 + 256 * eps * size1)
+    assert np.all(np.abs(e2 - r2) <= bound2 + 256 * eps * size2)
     high = float(d.high_dn)
     assert np.all(r1 > 0) and np.all(r1 < high)  # inside the clips: neither side saturates
     if black > high / 2:  # the top clip is within reach of these sites (the full expression)

@@ -287,10 +287,11 @@ def poisson_mixture_moments(mu_e: np.ndarray, base_dn: np.ndarray, d: Digitiser,
 
     ``per_site_range`` (the default since issue 24): each site sums its own
     :func:`poisson_terms`, the sites grouped by that count (one ``sites x terms`` matrix per
-    group), so a site's moments depend only on its own mean and offset. ``False``: every
-    site sums to the largest mean's ``ceil(mu + 8 sqrt(mu) + 8)`` (the path before;
-    ``benchmarks/bench_image_path.py`` compares the two). Both leave out less than 1.5e-15
-    of every site's Poisson mass.
+    group), so a site's moments depend only on its own mean and offset; where no term
+    reaches the top clip the weighted sums are :func:`_weighted_moments_low`. ``False``:
+    every site sums to the largest mean's ``ceil(mu + 8 sqrt(mu) + 8)`` through
+    :func:`_clipped_moments` (the path before, to the bit; ``benchmarks/bench_image_path.py``
+    compares the two). Both leave out less than 1.5e-15 of every site's Poisson mass.
     """
     from scipy.special import gammaln
 
@@ -305,6 +306,7 @@ def poisson_mixture_moments(mu_e: np.ndarray, base_dn: np.ndarray, d: Digitiser,
         last_k = int(math.ceil(top_e + POISSON_TAIL_SD * math.sqrt(top_e) + POISSON_TAIL_SD))
         terms = np.full(mu_e.shape, last_k + 1, dtype=np.int64)
     log_mu = np.log(np.maximum(mu_e, 1e-300))
+    s_dn, high = d.noise_dn, float(d.high_dn)
     for n_terms in np.unique(terms):
         group = np.flatnonzero(terms == n_terms) if per_site_range else slice(None)
         ks = np.arange(n_terms, dtype=np.float64)
@@ -312,9 +314,43 @@ def poisson_mixture_moments(mu_e: np.ndarray, base_dn: np.ndarray, d: Digitiser,
         pk = np.exp(ks[None, :] * log_mu[group][:, None] - mu[:, None]
                     - gammaln(ks + 1.0)[None, :])
         mk = base_dn[group][:, None] + d.gain_dn_per_e * np.minimum(ks[None, :], d.full_well_e)
-        c1, c2 = _clipped_moments(mk, d.noise_dn, float(d.high_dn))
+        if per_site_range and (high - 0.5 - mk.max()) / s_dn > TOP_CLIP_OUT_OF_REACH_SD:
+            e1[group], e2[group] = _weighted_moments_low(pk, mk, s_dn)
+            continue
+        c1, c2 = _clipped_moments(mk, s_dn, high)
         e1[group] = (pk * c1).sum(axis=1)
         e2[group] = (pk * c2).sum(axis=1)
+    return e1, e2
+
+
+def _weighted_moments_low(weights: np.ndarray, m: np.ndarray, s: float
+                          ) -> tuple[np.ndarray, np.ndarray]:
+    """Row sums of ``weights`` x :func:`_clipped_moments_low` (``sites x terms`` arrays; the
+    top clip out of reach), with the weights folded in: fewer passes over the matrix.
+
+    With ``a = (lo - m) / s``, ``z = 1 - Phi(a)``, ``f = phi(a)`` the expressions of
+    :func:`_clipped_moments_low` are ``E[q] = m z + f (s + 1 / (12 s))`` and
+    ``E[q^2] = (m^2 + s^2 + 1/12) z + f (s (m + lo) + lo / (6 s))`` (``s^2 a = s (lo - m)``):
+    the same in exact arithmetic, not to the bit (rounding: ~1e-16 of the terms' sizes).
+    """
+    lo = 0.5
+    a = (lo - m) / s
+    wz = weights * _ndtr(a)
+    np.subtract(weights, wz, out=wz)                  # weights x z
+    a *= a
+    a *= -0.5
+    wf = np.exp(a, out=a)
+    wf *= weights                                     # weights x f sqrt(2 pi)
+    root = math.sqrt(2 * math.pi)
+    sum_wf = wf.sum(axis=1)
+    wzm = wz * m
+    e1 = wzm.sum(axis=1) + ((s + 1.0 / (12.0 * s)) / root) * sum_wf
+    wzm *= m
+    wz *= s * s + 1.0 / 12.0
+    wzm += wz                                         # weights x z (m^2 + s^2 + 1/12)
+    wf *= m
+    e2 = wzm.sum(axis=1) + (s / root) * wf.sum(axis=1) \
+        + ((s * lo + lo / (6.0 * s)) / root) * sum_wf
     return e1, e2
 
 
