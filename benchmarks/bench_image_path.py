@@ -15,9 +15,11 @@ Then ``--repeats`` rounds, each writing every scene's captures once with each pa
 order alternating (old, new / new, old) scene by scene, timed with ``time.process_time``
 (run it at ``nice -n 10`` with ``OMP_NUM_THREADS=1``). Paths (:data:`PATHS`):
 
-- ``old``: the Poisson mixture of dark sites summed to the plane's largest mean
-  (``poisson_mixture_moments(per_site_range=False)``, the path before issue 24's cut);
-- ``new``: the committed code.
+- ``old``: the code before this cut: the Poisson mixture of dark sites summed to the
+  plane's largest mean (``poisson_mixture_moments(per_site_range=False)``) and
+  ``write_capture`` alone per capture (a new sensor model, fixed patterns and package
+  version look-ups for each);
+- ``new``: the committed code (``synth.dataset.captures.write_scene_captures``).
 
 Printed: CPU-s per scene of each path (mean over the rounds, and per round), the ratio,
 the load average; then which of the items' files differ between the paths (by kind), how
@@ -130,35 +132,40 @@ def code_path(name: str):
         photosites.poisson_mixture_moments = saved
 
 
-def write_scene(job, capture, out: Path, mosaics: dict) -> None:
-    """Every capture of one scene, as :func:`synth.dataset.captures.make_scene` writes them
-    (the mosaics kept in ``mosaics`` by id)."""
-    from synth.dataset.captures import capture_exposure, capture_id
+def write_scene(job, capture, out: Path, mosaics: dict, path: str) -> None:
+    """Every capture of one scene: ``new`` through :func:`write_scene_captures` (what
+    :func:`synth.dataset.captures.make_scene` calls), ``old`` as ``make_scene`` did before
+    issue 24's cuts (``write_capture`` alone for each capture: a sensor model, its fixed
+    patterns and the package versions made again per capture). The mosaics are kept in
+    ``mosaics`` by id."""
+    from synth.dataset.captures import capture_exposure, capture_id, write_scene_captures
     from synth.dataset.item import item_id, write_capture
     from synth.dataset.writer import DatasetWriter
     from synth.sensor.model import SensorModel
 
     writer = DatasetWriter(out)
     expose = SensorModel.expose
-    for j in range(job.captures_per_scene):
-        choice = capture_exposure(job, capture, j)
-        cid = capture_id(capture.index, j, job.captures_per_scene)
+    k = job.captures_per_scene
 
-        def keep(self, *args, **kwargs):
-            frame = expose(self, *args, **kwargs)
-            mosaics[cid] = frame.mosaic
-            return frame
+    def keep(self, *args, where="radiance", **kwargs):
+        frame = expose(self, *args, where=where, **kwargs)
+        mosaics[where.split()[1]] = frame.mosaic  # "item ID radiance"
+        return frame
 
-        SensorModel.expose = keep
-        try:
-            write_capture(job, capture, writer, cid, iso=choice.iso,
+    SensorModel.expose = keep
+    try:
+        if path == "new":
+            write_scene_captures(job, capture, writer, range(k))
+            return
+        for j in range(k):
+            choice = capture_exposure(job, capture, j)
+            write_capture(job, capture, writer, capture_id(capture.index, j, k), iso=choice.iso,
                           exposure_time_s=choice.exposure_time_s, f_number=choice.f_number,
                           sensor_key=() if j == 0 else (j,), exposure_record=choice.to_dict(),
                           extra_meta={"capture": {"scene_id": item_id(capture.index),
-                                                  "index": j,
-                                                  "count": job.captures_per_scene}})
-        finally:
-            SensorModel.expose = expose
+                                                  "index": j, "count": k}})
+    finally:
+        SensorModel.expose = expose
 
 
 def file_digests(root: Path) -> dict[str, str]:
@@ -224,7 +231,7 @@ def main() -> int:
     mosaics = {name: {} for name in PATHS}
     for name in PATHS:  # warm-up: imports, first-call costs
         with code_path(name):
-            write_scene(job, captures[0], outs[name], mosaics[name])
+            write_scene(job, captures[0], outs[name], mosaics[name], name)
     cpu = {name: [] for name in PATHS}
     load0 = os.getloadavg()
     for rep in range(args.repeats):
@@ -234,7 +241,7 @@ def main() -> int:
             for name in order:
                 with code_path(name):
                     c0 = time.process_time()
-                    write_scene(job, capture, outs[name], mosaics[name])
+                    write_scene(job, capture, outs[name], mosaics[name], name)
                     totals[name] += time.process_time() - c0
         for name in PATHS:
             cpu[name].append(totals[name] / len(captures))

@@ -26,10 +26,11 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Sequence
 
 from ..render.backend import RenderBackend
 from ..sensor.exposure import ExposureChoice, choose_exposure, locked_aperture_exposure
+from ..sensor.model import SensorModel
 from .item import (
     Capture,
     Job,
@@ -37,6 +38,7 @@ from .item import (
     item_id,
     limit_threads,
     renderer_for,
+    software_versions,
     stream_rng,
     write_capture,
 )
@@ -95,21 +97,32 @@ def make_scene(task: SceneTask, renderer: RenderBackend | None = None) -> dict[s
     limit_threads(task.threads)
     t0 = time.perf_counter()
     job = task.job
-    k = job.captures_per_scene
     first = capture_item(job, task.index, renderer_for(renderer, job.scene_config))
     t1 = time.perf_counter()
-    writer = DatasetWriter(task.out_dir)
+    ids, objects = write_scene_captures(job, first, DatasetWriter(task.out_dir), task.captures)
+    t2 = time.perf_counter()
+    return {"id": item_id(task.index), "ids": ids, "objects": objects,
+            "render_s": t1 - t0, "write_s": t2 - t1}
+
+
+def write_scene_captures(job: Job, first: Capture, writer: DatasetWriter,
+                         captures: Sequence[int]) -> tuple[list[str], int]:
+    """Write captures ``captures`` of the rendered scene ``first``: their ids and the
+    number of objects written. The captures share one sensor model (its fixed patterns
+    drawn once) and one software record: what does not change between them."""
+    k = job.captures_per_scene
+    model = SensorModel(job.profile)
+    software = software_versions(first.stats)
     ids, objects = [], 0
-    for j in task.captures:
+    for j in captures:
         choice = capture_exposure(job, first, j)
-        cid = capture_id(task.index, j, k)
+        cid = capture_id(first.index, j, k)
         record = write_capture(
             job, first, writer, cid, iso=choice.iso, exposure_time_s=choice.exposure_time_s,
             f_number=choice.f_number, sensor_key=() if j == 0 else (j,),
             exposure_record=choice.to_dict(),
-            extra_meta={"capture": {"scene_id": item_id(task.index), "index": j, "count": k}})
+            extra_meta={"capture": {"scene_id": item_id(first.index), "index": j, "count": k}},
+            model=model, software=software)
         ids.append(cid)
         objects += len(record["objects"])
-    t2 = time.perf_counter()
-    return {"id": item_id(task.index), "ids": ids, "objects": objects,
-            "render_s": t1 - t0, "write_s": t2 - t1}
+    return ids, objects

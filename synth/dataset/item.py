@@ -316,12 +316,22 @@ def camera_intrinsics(scene: Scene, width: int, height: int) -> dict[str, Any]:
 def write_capture(job: Job, capture: Capture, writer: DatasetWriter, out_id: str, *,
                   iso: float, exposure_time_s: float, f_number: float,
                   sensor_key: Sequence[int] = (), extra_meta: Mapping[str, Any] | None = None,
-                  exposure_record: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """Apply the sensor model (+ ISP) to a capture and write it as item ``out_id``."""
+                  exposure_record: Mapping[str, Any] | None = None,
+                  model: SensorModel | None = None,
+                  software: Mapping[str, str] | None = None) -> dict[str, Any]:
+    """Apply the sensor model (+ ISP) to a capture and write it as item ``out_id``.
+
+    ``model`` (a :class:`SensorModel` of ``job.profile``) and ``software``
+    (:func:`software_versions` of ``capture.stats``): shared by the captures of one scene
+    (:func:`synth.dataset.captures.write_scene_captures`), made here when not given.
+    """
     from ..sensor.isp import render_srgb8, sos_exposure_gain
 
     profile = job.profile
-    model = SensorModel(profile)
+    if model is None:
+        model = SensorModel(profile)
+    elif model.profile != profile:
+        raise InputError(f"item {out_id}: the sensor model is not the job's profile")
     cam = capture.scene.camera
     settings = CameraSettings(iso=iso, exposure_time_s=exposure_time_s, f_number=f_number,
                               focal_length_mm=cam.focal_length_mm)
@@ -365,7 +375,8 @@ def write_capture(job: Job, capture: Capture, writer: DatasetWriter, out_id: str
         "raw_storage": raw_storage_record(frame, profile),
         "dng": {**dng_identity(profile), "noise_profile": nprof},
         "isp": isp if job.rgb else None,
-        "software": software_versions(capture.stats),
+        "software": dict(software) if software is not None
+        else software_versions(capture.stats),
     }
     if extra_meta:
         meta.update(extra_meta)

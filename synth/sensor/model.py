@@ -200,10 +200,13 @@ def as_photosites(value: Any):
 
 
 class SensorModel:
-    """The physical chain of one sensor profile. Stateless: safe to share and to pickle."""
+    """The physical chain of one sensor profile. Holds the profile and the fixed patterns of
+    the last frame shape it drew (a function of the profile and the shape): safe to share
+    and to pickle; every frame of one shape from one model reuses them."""
 
     def __init__(self, profile: SensorProfile):
         self.profile = profile
+        self._fixed_patterns: tuple[tuple[int, int], tuple[np.ndarray, np.ndarray]] | None = None
 
     # -- per-ISO quantities ----------------------------------------------------------
     def check_iso(self, iso: float) -> float:
@@ -344,13 +347,20 @@ class SensorModel:
         """PRNU gain (``1 + N(0, prnu)``) and DSNU offset (electrons), both ``H x W``.
 
         Drawn from the profile's ``fixed_pattern_seed`` and the frame shape only: the same
-        sensor gives the same pattern in every frame.
+        sensor gives the same pattern in every frame (drawn once per shape and model, and
+        returned read-only).
         """
+        shape = (int(height), int(width))
+        if self._fixed_patterns is not None and self._fixed_patterns[0] == shape:
+            return self._fixed_patterns[1]
         p = self.profile
         rng = np.random.default_rng([p.fixed_pattern_seed, height, width])
-        prnu = 1.0 + p.prnu_fraction * rng.standard_normal((height, width))
-        dsnu = p.dsnu_e * rng.standard_normal((height, width))
-        return np.clip(prnu, 0.0, None), dsnu
+        prnu = np.clip(1.0 + p.prnu_fraction * rng.standard_normal(shape), 0.0, None)
+        dsnu = p.dsnu_e * rng.standard_normal(shape)
+        prnu.flags.writeable = False
+        dsnu.flags.writeable = False
+        self._fixed_patterns = (shape, (prnu, dsnu))
+        return prnu, dsnu
 
     # -- electrons -> DN -------------------------------------------------------------------
     def photons_to_raw(self, photons: np.ndarray, iso: float, exposure_time_s: float,
