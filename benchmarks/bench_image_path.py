@@ -183,6 +183,9 @@ def png_pixels(path: Path) -> np.ndarray:
 def report_differences(outs: dict[str, Path], mosaics: dict[str, dict]) -> None:
     """Which files of the two paths differ, and by how much (raw sites, rendition pixels)."""
     a, b = (file_digests(outs[name]) for name in PATHS)
+    for name, files in zip(PATHS, (a, b)):
+        whole = hashlib.sha256(json.dumps(files, sort_keys=True).encode()).hexdigest()
+        print(f"  {name}: {len(files)} files, SHA-256 of their digests {whole[:16]}")
     differ = sorted(k for k in a if a.get(k) != b.get(k))
     kinds = {}
     for name in a:

@@ -19,7 +19,8 @@ white the mean of ``n`` photosites is not the rounded mean of their electrons.
   noise, gain, round, clip) and averaged;
 - otherwise, by moments. Per photosite, the value before the ADC is ``X = K e + noise``
   (``e`` Poisson, exactly as a Poisson-Gaussian mixture below ``POISSON_MIXTURE_MAX_E``
-  electrons, as a Gaussian above). With at least 0.5 DN of Gaussian noise before the ADC,
+  electrons, each site's terms summed to its own ``mu + 8 (sqrt(mu) + 1)`` electrons, as a
+  Gaussian above). With at least 0.5 DN of Gaussian noise before the ADC,
   rounding adds a uniform error uncorrelated with ``X`` (Widrow's quantisation theorem:
   mean unchanged to ~1e-5 DN, variance + 1/12 DN^2); clipping at 0 and white follows from
   the partial moments of ``X`` on ``[0.5, white - 0.5)``. That gives the exact mean
