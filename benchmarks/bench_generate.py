@@ -425,7 +425,7 @@ def one_setting(args) -> int:
     if spec.get("old_sensor"):  # the sensor model's code path before issue 24's cuts
         import functools
 
-        import synth.sensor.photosites as photosites
+        from synth.sensor import photosites
 
         photosites.TOP_CLIP_OUT_OF_REACH_SD = float("inf")  # no dark sites' fast path
         photosites.poisson_mixture_moments = functools.partial(  # the plane's Poisson range

@@ -121,7 +121,7 @@ def load_captures(job, indices, path: Path) -> list:
 @contextlib.contextmanager
 def code_path(name: str):
     """Within: ``synth generate``'s image path as ``name`` (:data:`PATHS`) has it."""
-    import synth.sensor.photosites as photosites
+    from synth.sensor import photosites
 
     saved = photosites.poisson_mixture_moments
     if name == "old":

@@ -248,7 +248,7 @@ def test_per_site_poisson_range_leaves_the_bright_sites_bit_identical(d3200):
     moments depend on that site alone (not on the largest mean in the plane)."""
     import synth.sensor.photosites as ph
 
-    model, digitiser = d3200
+    _, digitiser = d3200
     d = digitiser(0)
     rng = np.random.default_rng(3)
     mu = np.concatenate([rng.uniform(0.0, 12.0, 300), rng.uniform(12.0, 3e4, 300)])

@@ -304,7 +304,7 @@ def poisson_mixture_moments(mu_e: np.ndarray, base_dn: np.ndarray, d: Digitiser,
         terms = poisson_terms(mu_e)
     else:
         top_e = float(mu_e.max())
-        last_k = int(math.ceil(top_e + POISSON_TAIL_SD * math.sqrt(top_e) + POISSON_TAIL_SD))
+        last_k = math.ceil(top_e + POISSON_TAIL_SD * math.sqrt(top_e) + POISSON_TAIL_SD)
         terms = np.full(mu_e.shape, last_k + 1, dtype=np.int64)
     log_mu = np.log(np.maximum(mu_e, 1e-300))
     s_dn, high = d.noise_dn, float(d.high_dn)
