@@ -400,3 +400,18 @@ def test_isp_renders_grey_as_neutral_and_colours_as_themselves():
     red = rgb[4:-4, 36:-4].reshape(-1, 3).mean(0)
     assert np.ptp(grey) < 4 and 60 < grey.mean() < 200
     assert red[0] > red[1] + 60 and red[0] > red[2] + 60
+
+
+def test_fixed_patterns_are_drawn_once_per_shape_and_read_only():
+    """The captures of a scene share one model (issue 24): its fixed patterns are drawn once
+    per frame shape, equal to a fresh model's, and cannot be changed by a caller."""
+    model = SensorModel(load_profile("nikon-d3200"))
+    prnu, dsnu = model.fixed_patterns(8, 12)
+    again = model.fixed_patterns(8, 12)
+    assert again[0] is prnu and again[1] is dsnu
+    fresh = SensorModel(load_profile("nikon-d3200")).fixed_patterns(8, 12)
+    assert fresh[0].tobytes() == prnu.tobytes() and fresh[1].tobytes() == dsnu.tobytes()
+    other = model.fixed_patterns(6, 4)
+    assert other[0].shape == (6, 4) and model.fixed_patterns(8, 12)[0].tobytes() == prnu.tobytes()
+    with pytest.raises(ValueError):
+        prnu[0, 0] = 2.0
