@@ -189,12 +189,11 @@ def test_textured_render_differs_from_flat_and_is_deterministic(renders):
     assert renders["a_again"].radiance.tobytes() == tex.radiance.tobytes()
 
 
-@pytest.mark.xfail(strict=False, reason="not reliable yet (issue 22 part 2, open): in a "
-                   "helper's run under load 2 of 51 kernel launches (one hash) of the same scene "
-                   "with new textures were not seen for the first render; in two clean-clone "
-                   "suite runs it failed once and passed once; which kernel (render or a "
-                   "parameter update) is not yet known")
 def test_new_textures_refill_the_atlases_without_compiling(renders):
+    """Every kernel of the second scene is one the first compiled, found in memory. (Before
+    the buffers were aligned it failed in 7 of 18 fresh processes: the path kernel's code
+    depended on whether each family's texture-coordinate buffer happened to sit on a 32-byte
+    boundary, see :func:`synth.render.template.jit_aligned`.)"""
     seen = {k["hash"] for k in renders["a_kernels"]}
     launched = renders["b_kernels"]
     assert launched, "no kernel history: Dr.Jit's KernelHistory flag had no effect"
@@ -202,6 +201,29 @@ def test_new_textures_refill_the_atlases_without_compiling(renders):
     assert not new, f"{len(new)} of {len(launched)} kernels were not in memory already"
     assert renders["b"].stats["reused_scene"] is False
     assert not np.array_equal(renders["b"].radiance, renders["a"].radiance)
+
+
+def test_buffers_handed_to_drjit_start_on_a_64_byte_boundary():
+    """Dr.Jit maps the renderer's NumPy buffers without copying and marks one that is off a
+    vector-width boundary *unaligned* (then it gathers texture coordinates with separate
+    loads: another kernel). Whatever offset the source has, the buffer Dr.Jit reads from is
+    aligned, and it holds the values."""
+    import mitsuba as mi
+
+    from synth.render.renderer import Renderer
+    from synth.render.template import JIT_ALIGN_BYTES
+
+    r = Renderer(denoise=False)
+    if r.variant.startswith("scalar"):
+        pytest.skip("scalar variants copy into their own arrays")
+    base = np.arange(64, dtype=np.float32)
+    for offset in range(8):  # 4-byte steps: every residue of a 32-byte boundary
+        src = base[offset:offset + 24]
+        for buf in (r._floats(src), r._uints(src), r._tensor(src.reshape(4, 6)).array):
+            seen = np.asarray(buf)
+            assert seen.ctypes.data % JIT_ALIGN_BYTES == 0, (offset, type(buf))
+            assert np.array_equal(seen, src.astype(seen.dtype))
+    assert isinstance(r._tensor(base.reshape(8, 8)), mi.TensorXf)
 
 
 def test_a_sunlit_textured_road_shows_its_texels_within_the_albedo_bounds():

@@ -305,7 +305,7 @@ class Renderer(MitsubaTemplates, RenderBackend):
         """Replace a family's atlas bitmap by ``pixels`` (the same shape: no kernel is
         recompiled, only the array's contents change)."""
         name = "base_color" if family == "glossy" else "reflectance"
-        P[f"{family}.bsdf.brdf_0.{name}.data"] = self.mi.TensorXf(np.ascontiguousarray(pixels))
+        P[f"{family}.bsdf.brdf_0.{name}.data"] = self._tensor(pixels)
 
     def _fill_lights(self, t: Template, lt, cam_pos: np.ndarray) -> None:
         """Sun, sky map and spot lights of the template (``params.update()`` left to the
@@ -320,7 +320,7 @@ class Renderer(MitsubaTemplates, RenderBackend):
             up=[1.0, 0.0, 0.0] if abs(sun_dir[0]) < 0.9 else [0.0, 0.0, 1.0])
         P["sun.sampling_weight"] = max(lt.sun_illuminance_lux * sin_h, TINY_WEIGHT) if sun_on else TINY_WEIGHT
         sky, sky_weight = sky_map(lt)
-        P["sky.data"] = mi.TensorXf(sky)
+        P["sky.data"] = self._tensor(sky)
         P["sky.sampling_weight"] = sky_weight
         for k in range(t.spot_slots):
             key = f"spot{k:03d}"

@@ -54,6 +54,36 @@ class Template:
 
 
 
+#: Byte alignment of every host buffer handed to Dr.Jit (:func:`jit_aligned`).
+JIT_ALIGN_BYTES = 64
+
+
+def jit_aligned(a: np.ndarray, align_bytes: int = JIT_ALIGN_BYTES) -> np.ndarray:
+    """A C-contiguous copy of ``a`` (same shape and dtype) whose data starts on an
+    ``align_bytes`` boundary.
+
+    On the LLVM backend ``mi.Float(array)`` / ``mi.TensorXf(array)`` map the NumPy memory
+    without copying, and Dr.Jit marks a mapped buffer *unaligned* when its address is not a
+    multiple of the vector width times the item size (float32: 32 bytes on AVX2, 64 on
+    AVX-512); gathers from an unaligned buffer are emitted as separate loads instead of
+    packet loads (``dr.gather`` of a ``Point2f``: the meshes' texture coordinates). The
+    kernel's code, and so its hash, then depends on where ``malloc`` happened to put each
+    buffer, and a scene refilled into the template would compile a new kernel by chance
+    (issue 22). Aligned buffers always give the packet form (the same floats: renders keep
+    their bytes).
+
+    >>> b = jit_aligned(np.arange(5, dtype=np.float32)[1:])
+    >>> b.ctypes.data % JIT_ALIGN_BYTES, b.tolist(), b.flags.c_contiguous
+    (0, [1.0, 2.0, 3.0, 4.0], True)
+    """
+    a = np.asarray(a)
+    raw = np.empty(a.nbytes + align_bytes, np.uint8)
+    start = -raw.ctypes.data % align_bytes
+    out = raw[start:start + a.nbytes].view(a.dtype).reshape(a.shape)
+    out[...] = a
+    return out
+
+
 def emitter_name(k: int) -> str:
     return f"emitter{k:02d}"
 
@@ -70,17 +100,27 @@ class MitsubaTemplates:
             self.mi.set_variant(self.variant)
 
     def _floats(self, a) -> object:
-        """A flat float buffer of the active variant (``mi.Float`` / ``ArrayXf``)."""
-        a = np.ascontiguousarray(np.asarray(a, np.float32).ravel())
+        """A flat float buffer of the active variant (``mi.Float`` / ``ArrayXf``; JIT
+        variants: on a 64-byte boundary, :func:`jit_aligned`)."""
+        a = np.asarray(a, np.float32).ravel()
         if self.variant.startswith("scalar"):
-            return self.dr.scalar.ArrayXf(a)
-        return self.mi.Float(a)
+            return self.dr.scalar.ArrayXf(np.ascontiguousarray(a))
+        return self.mi.Float(jit_aligned(a))
 
     def _uints(self, a) -> object:
-        a = np.ascontiguousarray(np.asarray(a, np.uint32).ravel())
+        """A flat uint32 buffer of the active variant (as :meth:`_floats`)."""
+        a = np.asarray(a, np.uint32).ravel()
         if self.variant.startswith("scalar"):
-            return self.dr.scalar.ArrayXu(a)
-        return self.mi.UInt32(a)
+            return self.dr.scalar.ArrayXu(np.ascontiguousarray(a))
+        return self.mi.UInt32(jit_aligned(a))
+
+    def _tensor(self, a) -> object:
+        """A float32 ``mi.TensorXf`` of ``a``'s shape (JIT variants: aligned as
+        :meth:`_floats`)."""
+        a = np.asarray(a, np.float32)
+        if self.variant.startswith("scalar"):
+            return self.mi.TensorXf(np.ascontiguousarray(a))
+        return self.mi.TensorXf(jit_aligned(a))
 
     def _opaque(self, value: float):
         if self.variant.startswith("scalar"):
