@@ -191,7 +191,7 @@ def test_textured_render_differs_from_flat_and_is_deterministic(renders):
 
 def test_new_textures_refill_the_atlases_without_compiling(renders):
     """Every kernel of the second scene is one the first compiled, found in memory. (Before
-    the buffers were aligned it failed in 7 of 18 fresh processes: the path kernel's code
+    the buffers were aligned it failed in 2 of 9 runs here: the path kernel's code
     depended on whether each family's texture-coordinate buffer happened to sit on a 32-byte
     boundary, see :func:`synth.render.template.jit_aligned`.)"""
     seen = {k["hash"] for k in renders["a_kernels"]}
