@@ -57,3 +57,17 @@ def test_clean_aux_and_guide_spp_are_config_keys_recorded_only_when_given():
     assert "cleanAux" not in records["default"][0] and "(8 spp)" in records["default"][0]
     assert records["clean"][0].endswith("(16 spp), cleanAux")
     assert not np.array_equal(records["default"][1], records["clean"][1])
+
+
+def test_the_wide_training_sets_are_their_benchmark_rendered_with_clean_aux():
+    """datasets/bench-wide.yaml and bench-v2-wide.yaml copy their benchmark's scene
+    sections (the same scene distribution); only `benchmark:` and `render:` differ."""
+    from pathlib import Path
+
+    from synth.scene.config import load_scene_config
+
+    root = Path(__file__).resolve().parents[1] / "datasets"
+    for wide, base in (("bench-wide.yaml", "bench.yaml"), ("bench-v2-wide.yaml", "bench-v2.yaml")):
+        a, b = load_scene_config(root / base), load_scene_config(root / wide)
+        assert {k for k in set(a) | set(b) if a.get(k) != b.get(k)} == {"benchmark", "render"}
+        assert b["render"] == {**a["render"], "denoiser_clean_aux": True}
