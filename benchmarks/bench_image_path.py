@@ -50,6 +50,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from rawsight_format.atomic import atomic_path  # noqa: E402
+
 #: The code paths compared (:func:`code_path`).
 PATHS = ("old", "new")
 
@@ -101,9 +103,8 @@ def make_renders(job, indices, path: Path) -> None:
         arrays[f"instances_{i}"] = c.instances.astype(np.uint16)
         arrays[f"labels_{i}"] = np.frombuffer(json.dumps(c.labels).encode(), np.uint8)
         arrays[f"stats_{i}"] = np.frombuffer(json.dumps(c.stats).encode(), np.uint8)
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
+    with atomic_path(path, ".tmp.npz") as tmp:
+        np.savez(tmp, **arrays)
 
 
 def load_captures(job, indices, path: Path) -> list:
