@@ -50,7 +50,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from rawsight_format.atomic import atomic_path  # noqa: E402
+from rawsight_format.atomic import atomic_path
 
 #: The code paths compared (:func:`code_path`).
 PATHS = ("old", "new")

@@ -25,8 +25,9 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 from ..render.backend import RenderBackend
 from ..sensor.exposure import ExposureChoice, choose_exposure, locked_aperture_exposure
